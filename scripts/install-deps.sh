@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config ccache git
   libeigen3-dev libpcl-dev libopencv-dev libceres-dev libflann-dev
-  libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.

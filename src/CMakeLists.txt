@@ -44,7 +44,14 @@ add_library(easyreg_registration STATIC
   registration/features.cpp
   registration/global_registration.cpp
   registration/max_clique.cpp
-  registration/point_to_plane.cpp
+  registration/anderson.cpp
+  registration/icp.cpp
+  registration/icp_pairs.cpp
+  registration/icp_point_to_plane.cpp
+  registration/icp_point_to_point.cpp
+  registration/icp_quality.cpp
+  registration/nearest_neighbors.cpp
+  registration/sparse_icp.cpp
   registration/robust_estimators.cpp
   registration/tls_solver.cpp)
 target_link_libraries(easyreg_registration PUBLIC easyreg_core PRIVATE ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
@@ -53,8 +60,8 @@ target_compile_definitions(easyreg_registration PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(easyreg_registration PRIVATE ${EASYREG_WARNINGS})
 
 # Benchmark baselines (never in the product path): PCL, and Open3D when it is installed.
-add_library(easyreg_baselines STATIC bench/baselines.cpp)
-target_link_libraries(easyreg_baselines PUBLIC easyreg_core PRIVATE ${PCL_LIBRARIES})
+add_library(easyreg_baselines STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp)
+target_link_libraries(easyreg_baselines PUBLIC easyreg_core easyreg_registration PRIVATE ${PCL_LIBRARIES})
 target_include_directories(easyreg_baselines SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_baselines PRIVATE ${PCL_DEFINITIONS})
 if(Open3D_FOUND)

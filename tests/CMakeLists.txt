@@ -6,13 +6,14 @@ add_executable(easyreg_tests
   test_cli.cpp
   test_frame_cloud.cpp
   test_global_registration.cpp
+  test_icp.cpp
   test_mesh_io.cpp
   test_model_prep.cpp
   test_recording.cpp
   test_scenario.cpp
   test_simulator.cpp
   test_tls_solver.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration
+target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
   EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"

@@ -239,7 +239,7 @@ FeatureCloud GlobalRegistration::describe_scene(const PointCloud& scene_points, 
 struct GlobalRegistration::SceneContext {
     FeatureCloud features;
     Aabb box;
-    std::unique_ptr<PointToPlaneTarget> target;
+    std::unique_ptr<IcpTarget> target;
     pcl::KdTreeFLANN<pcl::PointXYZ> tree;
 };
 
@@ -272,7 +272,7 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
         return finish(std::move(out));
     }
     ctx.box = bounding_box(all.cloud.points);
-    ctx.target = std::make_unique<PointToPlaneTarget>(all.cloud);
+    ctx.target = std::make_unique<IcpTarget>(all.cloud);
     ctx.tree.setInputCloud(detail::to_pcl_xyz(all.cloud.points));
 
     // Attempts on different keypoint subsets (each still a curvature-weighted sample). A valid
@@ -334,7 +334,7 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
 }
 
 IcpResult GlobalRegistration::polish(const SceneContext& ctx, const Pose& T_camera_model,
-                                     const RobustIcpParams& icp_params) const {
+                                     const IcpParams& icp_params) const {
     // Only the model surface the camera sees at this pose: hidden surfaces that face the camera
     // (the inside of a skull) would pull the polish onto the visible ones.
     const PointCloud& src = impl_->refinement_source;
@@ -347,7 +347,7 @@ IcpResult GlobalRegistration::polish(const SceneContext& ctx, const Pose& T_came
         visible.points.push_back(src.points[i]);
         visible.normals.push_back(src.normals[i]);
     }
-    return ctx.target->align(visible, T_camera_model, icp_params);
+    return icp(*ctx.target, visible, T_camera_model, icp_params);
 }
 
 void GlobalRegistration::check_symmetric_poses(const SceneContext& ctx, GlobalResult& r) const {
@@ -367,7 +367,7 @@ void GlobalRegistration::check_symmetric_poses(const SceneContext& ctx, GlobalRe
         Pose flip = Pose::Identity();
         flip.linear() = Eigen::AngleAxisd(M_PI, axes.col(a)).toRotationMatrix();
         flip.translation() = c - flip.linear() * c;
-        RobustIcpParams scoring = params_.refinement;
+        IcpParams scoring = params_.refinement;
         scoring.max_iterations = params_.symmetry_polish_iterations;
         const IcpResult icp = polish(ctx, flip * r.T_camera_model, scoring);
         const double ov = impl_->overlap_with(ctx.tree, ctx.box, icp.T_target_source, params_);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "easyreg/registration/features.hpp"
-#include "easyreg/registration/point_to_plane.hpp"
+#include "easyreg/registration/icp.hpp"
 #include "easyreg/registration/tls_solver.hpp"
 #include "easyreg/types.hpp"
 
@@ -67,6 +67,21 @@ inline FeatureParams ahat_model_features() {
     return p;
 }
 
+/// The polish after the TLS solver: robust point-to-plane ICP (Welsch) of the camera-facing
+/// model points onto the thinned scene, 25 iterations, ν floor 0.8 mm (a quarter of the
+/// scene's 4 mm voxel spacing), no normal test (the scene normals are PCA on a 4 mm grid).
+inline IcpParams polish_icp_params() {
+    IcpParams p = params_for(IcpMethod::robust_point_to_plane);
+    p.max_iterations = 25;
+    p.nu_floor_spacing_factor = 0.0;
+    p.nu_floor_min_mm = 0.8;
+    p.convergence_mm = 0.01;
+    p.max_normal_angle_deg = 180.0;
+    p.skip_back_facing_source = true;
+    p.inlier_distance_mm = 2.4;  // 3 ν at the floor
+    return p;
+}
+
 struct GlobalRegistrationParams {
     /// Model features (computed once): keypoints drawn as ahat_model_features() says, each
     /// described as seen from `model_views` directions, because a partial view's FPFH only
@@ -79,7 +94,7 @@ struct GlobalRegistrationParams {
     MatchingParams matching;
     TlsSolverParams solver = ahat_solver();
     bool refine = true;                ///< polish the TLS pose with robust point-to-plane ICP
-    RobustIcpParams refinement;
+    IcpParams refinement = polish_icp_params();
     int refinement_points = 1000;      ///< model points the polish uses (evenly strided)
     /// Scene keypoints and descriptors are computed once, `keypoint_pools` × max_keypoints of
     /// them; each attempt matches a different random subset of max_keypoints (at most 3/4 of
@@ -150,7 +165,7 @@ private:
     struct SceneContext;
     [[nodiscard]] GlobalResult attempt(const SceneContext& scene, int attempt_index) const;
     [[nodiscard]] IcpResult polish(const SceneContext& scene, const Pose& T_camera_model,
-                                   const RobustIcpParams& icp_params) const;
+                                   const IcpParams& icp_params) const;
     void check_symmetric_poses(const SceneContext& scene, GlobalResult& result) const;
     struct Impl;
     GlobalRegistrationParams params_;

@@ -1,0 +1,135 @@
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "icp_core.hpp"
+
+namespace easyreg {
+namespace {
+
+double median_spacing(const PointCloud& cloud, const NearestNeighbors& tree) {
+    // A few thousand points give the median to well under 1 %.
+    const std::size_t step = std::max<std::size_t>(1, cloud.size() / 2000);
+    std::vector<double> d;
+    for (std::size_t i = 0; i < cloud.size(); i += step) {
+        const auto hits = tree.k_nearest(cloud.points[i], 2);
+        if (hits.size() == 2) d.push_back(std::sqrt(hits[1].distance_sq_mm2));
+    }
+    if (d.empty()) return 0.0;
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    return d[d.size() / 2];
+}
+
+void estimate_pca_normals(PointCloud& cloud, const NearestNeighbors& tree, int k) {
+    cloud.normals.assign(cloud.size(), Vec3::UnitZ());
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+        const auto hits = tree.k_nearest(cloud.points[i], k);
+        if (hits.size() < 3) continue;
+        Vec3 mean = Vec3::Zero();
+        for (const auto& h : hits) mean += cloud.points[h.index];
+        mean /= static_cast<double>(hits.size());
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (const auto& h : hits) cov += (cloud.points[h.index] - mean) * (cloud.points[h.index] - mean).transpose();
+        cloud.normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+    }
+}
+
+}  // namespace
+
+IcpTarget::IcpTarget(PointCloud target, int normal_neighbors)
+    : cloud_(std::move(target)), tree_(cloud_.points) {
+    if (cloud_.empty()) throw std::invalid_argument("ICP target is empty");
+    if (!cloud_.has_normals()) {
+        estimate_pca_normals(cloud_, tree_, std::max(3, normal_neighbors));
+        normals_oriented_ = false;  // PCA gives the normal's line, not its side
+    }
+    spacing_mm_ = median_spacing(cloud_, tree_);
+}
+
+namespace detail {
+
+IcpSource select_source(const PointCloud& source, int max_points) {
+    IcpSource s;
+    const std::size_t n = source.size();
+    const std::size_t step = (max_points > 0 && n > static_cast<std::size_t>(max_points))
+                                 ? (n + max_points - 1) / static_cast<std::size_t>(max_points)
+                                 : 1;
+    const bool normals = source.has_normals();
+    for (std::size_t i = 0; i < n; i += step) {
+        s.points.push_back(source.points[i]);
+        if (normals) s.normals.push_back(source.normals[i]);
+    }
+    return s;
+}
+
+void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T, const IcpParams& p,
+                PairSet& out) {
+    const int n = static_cast<int>(source.points.size());
+    const bool src_normals = !source.normals.empty();
+    const double max_d2 = p.max_pair_distance_mm * p.max_pair_distance_mm;
+    const double min_cos = std::cos(p.max_normal_angle_deg * M_PI / 180.0);
+    const bool check_normals = src_normals && p.max_normal_angle_deg < 180.0;
+    const bool oriented = target.normals_oriented();
+    const auto& tp = target.cloud().points;
+    const auto& tn = target.cloud().normals;
+    const Eigen::Matrix3d R = T.linear();
+    // Fixed slots keep the parallel search free of locks; compacted afterwards in order,
+    // so results do not depend on the thread count.
+    std::vector<IcpPair> slot(static_cast<std::size_t>(n));
+    std::vector<char> state(static_cast<std::size_t>(n), 0);  // 0 skipped, 1 used, 2 paired
+    std::vector<double> nn_res(static_cast<std::size_t>(n), p.max_pair_distance_mm);
+#pragma omp parallel for schedule(static) if (n > 1500)
+    for (int i = 0; i < n; ++i) {
+        const Vec3 pt = T * source.points[i];
+        Vec3 ns = Vec3::Zero();
+        if (src_normals) {
+            ns = R * source.normals[i];
+            if (p.skip_back_facing_source && ns.dot(pt) >= 0.0) continue;
+        }
+        state[i] = 1;
+        const auto hit = target.neighbors().nearest(pt);
+        if (hit.index < 0 || hit.distance_sq_mm2 > max_d2) continue;
+        const Vec3& nt = tn[hit.index];
+        const Vec3& q = tp[hit.index];
+        const double r = p.metric == IcpMetric::point_to_plane ? nt.dot(pt - q) : std::sqrt(hit.distance_sq_mm2);
+        nn_res[i] = std::abs(r);
+        if (check_normals) {
+            const double c = ns.dot(nt);
+            if ((oriented ? c : std::abs(c)) < min_cos) continue;
+        }
+        IcpPair& pr = slot[i];
+        pr.src = source.points[i];
+        pr.p = pt;
+        pr.q = q;
+        pr.n = nt;
+        pr.r = r;
+        pr.source_index = i;
+        state[i] = 2;
+    }
+    out.pairs.clear();
+    out.nn_residuals.clear();
+    for (int i = 0; i < n; ++i) {
+        if (state[i] == 0) continue;
+        out.nn_residuals.push_back(nn_res[i]);
+        if (state[i] == 2) out.pairs.push_back(slot[i]);
+    }
+}
+
+double icp_energy(const PairSet& set, const IcpParams& p, double nu) {
+    double e = 0.0;
+    switch (p.loss) {
+        case IcpLoss::l2:
+            for (double r : set.nn_residuals) e += r * r;
+            break;
+        case IcpLoss::welsch:
+            for (double r : set.nn_residuals) e += 1.0 - std::exp(-r * r / (2.0 * nu * nu));
+            break;
+        case IcpLoss::sparse_lp:
+            for (double r : set.nn_residuals) e += std::pow(r, p.sparse_p);
+            break;
+    }
+    return e;
+}
+
+}  // namespace detail
+}  // namespace easyreg
