@@ -5,7 +5,12 @@ add_executable(easyreg
   cmd_simulate.cpp
   cmd_inspect.cpp
   cmd_export.cpp
+  bench_common.cpp
+  svg_plot.cpp
   cmd_bench_global.cpp
+  cmd_bench_icp.cpp
+  cmd_bench_icp_speed.cpp
+  cmd_bench_tracking.cpp
   cmd_bench_solver.cpp)
 target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX benchmark::benchmark)

@@ -21,6 +21,8 @@ int report(const std::string& command, const std::exception& e, int code) {
 int guarded(const std::string& command, const std::function<int()>& body) {
     try {
         return body();
+    } catch (const UsageError& e) {
+        return report(command, e, kUsage);
     } catch (const InputError& e) {
         return report(command, e, kBadInput);
     } catch (const std::invalid_argument& e) {  // parameters the core refused

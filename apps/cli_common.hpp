@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "easyreg/camera_model.hpp"
@@ -17,6 +18,12 @@ enum Exit : int {
     kUsage = 2,       ///< wrong flags or arguments
     kBadInput = 3,    ///< an input file is missing, unreadable, malformed or implausible
     kOutputError = 4, ///< an output could not be written
+};
+
+/// A flag combination that parses but makes no sense (exit code kUsage).
+class UsageError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
 };
 
 /// Runs a subcommand body, mapping exceptions to messages on stderr and exit codes, and
@@ -38,5 +45,7 @@ void register_export(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_bench_global(CLI::App& bench);
 void register_bench_solver(CLI::App& bench);
+void register_bench_icp(CLI::App& bench);
+void register_bench_tracking(CLI::App& bench);
 
 }  // namespace easyreg::cli

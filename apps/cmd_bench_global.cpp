@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "bench_common.hpp"
 #include "cli_common.hpp"
 #include "easyreg/bench/baselines.hpp"
 #include "easyreg/file_util.hpp"
@@ -35,14 +36,6 @@ struct TrialRecord {
     StageTimings t;
 };
 
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const auto lo = static_cast<std::size_t>(pos);
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 nlohmann::json summarize(const std::vector<TrialRecord>& rs) {
     std::vector<double> rot, trans;
@@ -257,6 +250,8 @@ void register_bench(CLI::App& app) {
     bench->require_subcommand(1);
     register_bench_global(*bench);
     register_bench_solver(*bench);
+    register_bench_icp(*bench);
+    register_bench_tracking(*bench);
 }
 
 }  // namespace easyreg::cli

@@ -55,15 +55,19 @@ BENCHMARK(BM_TlsSolver)
 
 }  // namespace
 
-void register_bench_solver(CLI::App& bench) {
-    auto extra = std::make_shared<std::vector<std::string>>();
-    auto* cmd = bench.add_subcommand("solver", "The TLS solver alone (Google Benchmark; extra --benchmark_* "
-                                               "flags pass through, default: 5 repetitions, medians)");
+namespace {
+
+/// Runs the Google Benchmark cases matching `filter`, with the user's --benchmark_* flags.
+void add_google_benchmark_command(CLI::App& bench, const std::string& name, const std::string& help,
+                                  const std::string& filter) {
+    auto* cmd = bench.add_subcommand(name, help + " (Google Benchmark; extra --benchmark_* flags pass through, "
+                                                "default: 5 repetitions, medians)");
     cmd->allow_extras();
-    cmd->callback([cmd] {
-        run_guarded("bench solver", [&] {
-            std::vector<std::string> args{"easyreg bench solver", "--benchmark_repetitions=5",
-                                          "--benchmark_report_aggregates_only=true"};
+    cmd->callback([cmd, name, filter] {
+        run_guarded("bench " + name, [&] {
+            std::vector<std::string> args{"easyreg bench " + name, "--benchmark_repetitions=5",
+                                          "--benchmark_report_aggregates_only=true",
+                                          "--benchmark_filter=" + filter};
             for (const auto& e : cmd->remaining()) args.push_back(e);
             std::vector<char*> argv;
             for (auto& s : args) argv.push_back(s.data());
@@ -75,6 +79,16 @@ void register_bench_solver(CLI::App& bench) {
             return static_cast<int>(kOk);
         });
     });
+}
+
+}  // namespace
+
+void register_bench_solver(CLI::App& bench) {
+    add_google_benchmark_command(bench, "solver", "The TLS solver alone", "BM_TlsSolver");
+    add_google_benchmark_command(bench, "icp-speed",
+                                 "Refinement and tracking-update cost on a 5,000-point model and scene, beside "
+                                 "the library ICPs",
+                                 "BM_Icp");
 }
 
 }  // namespace easyreg::cli

@@ -8,6 +8,7 @@ add_library(easyreg_core STATIC
   core/mesh.cpp
   core/plane.cpp
   core/model_prep.cpp
+  core/model_box_crop.cpp
   core/raycast.cpp)
 target_include_directories(easyreg_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(easyreg_core PUBLIC Eigen3::Eigen)
@@ -50,6 +51,7 @@ add_library(easyreg_registration STATIC
   registration/icp_point_to_plane.cpp
   registration/icp_point_to_point.cpp
   registration/icp_quality.cpp
+  registration/nearest_grid.cpp
   registration/nearest_neighbors.cpp
   registration/sparse_icp.cpp
   registration/robust_estimators.cpp

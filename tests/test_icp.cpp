@@ -66,6 +66,22 @@ TEST(NearestNeighbors, AgreesWithBruteForce) {
     }
 }
 
+TEST(NearestNeighbors, SurfaceGridGivesTheTreesAnswers) {
+    // Queries scattered around a real vertebra, inside the band, beyond it and outside the grid.
+    const auto& pts = vertebra().a.points;
+    NearestNeighbors tree(pts), grid(pts);
+    grid.build_surface_grid(1.3, 10.0);
+    ASSERT_TRUE(grid.has_surface_grid());
+    std::mt19937_64 rng(4);
+    std::normal_distribution<double> off(0.0, 6.0);
+    std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
+    for (int q = 0; q < 20000; ++q) {
+        const Vec3 x = pts[pick(rng)] + Vec3(off(rng), off(rng), off(rng)) * (q % 10 == 0 ? 4.0 : 1.0);
+        const auto a = tree.nearest(x), b = grid.nearest(x);
+        ASSERT_NEAR(a.distance_sq_mm2, b.distance_sq_mm2, 1e-6) << "query " << x.transpose();
+    }
+}
+
 TEST(Icp, EveryMethodRecoversANoiseFreePairExactly) {
     // Source = the target's own points moved by 8 deg and 3 mm: exact correspondences exist.
     const IcpTarget target(vertebra().a);

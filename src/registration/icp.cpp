@@ -153,7 +153,7 @@ IcpResult icp(const IcpTarget& target, const PointCloud& source, const Pose& T_i
     }
     out.T_target_source = T;
     out.nu_mm = nu;
-    detail::fill_quality(target, src, p, out);
+    detail::fill_quality(set, p, out);
     out.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }
@@ -206,6 +206,16 @@ IcpParams params_for(IcpMethod m) {
             p.metric = IcpMetric::point_to_plane; p.loss = IcpLoss::l2; p.anderson = true; break;
         case IcpMethod::sparse_icp: p.metric = IcpMetric::point_to_point; p.loss = IcpLoss::sparse_lp; break;
     }
+    return p;
+}
+
+IcpParams tracking_params(IcpMethod m) {
+    IcpParams p = params_for(m);
+    p.max_pair_distance_mm = 10.0;
+    p.max_normal_angle_deg = 60.0;
+    p.max_iterations = 30;
+    p.convergence_mm = 0.01;  // a tenth of the AHAT noise floor's effect on the pose
+    p.max_source_points = 2500;  // more adds cost, not accuracy (error ~ σ/√n is far below σ)
     return p;
 }
 

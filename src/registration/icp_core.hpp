@@ -29,6 +29,9 @@ struct IcpSource {
 struct PairSet {
     std::vector<IcpPair> pairs;
     std::vector<double> nn_residuals;
+    std::vector<IcpPair> slot;  // scratch for the parallel search, kept to reuse its memory
+    std::vector<char> state;
+    std::vector<double> slot_residual;
     [[nodiscard]] int used() const { return static_cast<int>(nn_residuals.size()); }
 };
 void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T_target_source,
@@ -57,7 +60,8 @@ struct SparseState {
 [[nodiscard]] Pose sparse_point_to_point_step(const std::vector<IcpPair>& pairs, const Pose& T_target_source,
                                               const IcpParams& params, SparseState& state);
 
-/// Fills rmse, inliers, conditioning of `out` at its pose.
-void fill_quality(const IcpTarget& target, const IcpSource& source, const IcpParams& params, IcpResult& out);
+/// Fills rmse, inliers, conditioning of `out` at its pose, from the last pairs found (at that
+/// pose or within one converged step of it).
+void fill_quality(const PairSet& last_pairs, const IcpParams& params, IcpResult& out);
 
 }  // namespace easyreg::detail

@@ -46,6 +46,10 @@ IcpTarget::IcpTarget(PointCloud target, int normal_neighbors)
     spacing_mm_ = median_spacing(cloud_, tree_);
 }
 
+void IcpTarget::build_surface_grid(double band_mm, double cell_factor) {
+    tree_.build_surface_grid(std::max(0.5, cell_factor * spacing_mm_), band_mm);
+}
+
 namespace detail {
 
 IcpSource select_source(const PointCloud& source, int max_points) {
@@ -75,10 +79,13 @@ void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T,
     const Eigen::Matrix3d R = T.linear();
     // Fixed slots keep the parallel search free of locks; compacted afterwards in order,
     // so results do not depend on the thread count.
-    std::vector<IcpPair> slot(static_cast<std::size_t>(n));
-    std::vector<char> state(static_cast<std::size_t>(n), 0);  // 0 skipped, 1 used, 2 paired
-    std::vector<double> nn_res(static_cast<std::size_t>(n), p.max_pair_distance_mm);
-#pragma omp parallel for schedule(static) if (n > 1500)
+    auto& slot = out.slot;
+    auto& state = out.state;
+    auto& nn_res = out.slot_residual;
+    slot.resize(static_cast<std::size_t>(n));
+    state.assign(static_cast<std::size_t>(n), 0);  // 0 skipped, 1 used, 2 paired
+    nn_res.assign(static_cast<std::size_t>(n), p.max_pair_distance_mm);
+#pragma omp parallel for schedule(static) if (n > 400)
     for (int i = 0; i < n; ++i) {
         const Vec3 pt = T * source.points[i];
         Vec3 ns = Vec3::Zero();

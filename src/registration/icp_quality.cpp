@@ -5,12 +5,15 @@
 
 namespace easyreg::detail {
 
-void fill_quality(const IcpTarget& target, const IcpSource& source, const IcpParams& params, IcpResult& out) {
-    IcpParams plane = params;
-    plane.metric = IcpMetric::point_to_plane;  // residuals along the target normals
-    PairSet set;
-    find_pairs(target, source, out.T_target_source, plane, set);
-    const auto& pairs = set.pairs;
+void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
+    // The last pairs were found at the final pose or within one converged step of it: re-place
+    // their source points at the final pose rather than search again.
+    const Pose& T = out.T_target_source;
+    std::vector<IcpPair> pairs = set.pairs;
+    for (auto& pr : pairs) {
+        pr.p = T * pr.src;
+        pr.r = pr.n.dot(pr.p - pr.q);  // along the target normal, whatever the metric
+    }
     const int used = set.used();
     std::vector<const IcpPair*> inl;
     for (const auto& pr : pairs)

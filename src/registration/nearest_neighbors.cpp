@@ -1,38 +1,15 @@
 #include "easyreg/registration/nearest_neighbors.hpp"
 
-#include <nanoflann.hpp>
-
-#include <array>
+#include "nearest_neighbors_impl.hpp"
 
 namespace easyreg {
-namespace {
-
-// Floats halve the tree's memory traffic; at anatomy scale (< 2 m) their 0.1 µm resolution
-// is far below any distance we act on. Distances returned are recomputed in double.
-struct FloatPoints {
-    std::vector<std::array<float, 3>> pts;
-    [[nodiscard]] std::size_t kdtree_get_point_count() const { return pts.size(); }
-    [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts[i][d]; }
-    template <class Bbox>
-    bool kdtree_get_bbox(Bbox&) const { return false; }
-};
-
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FloatPoints>,
-                                                 FloatPoints, 3, std::uint32_t>;
-}  // namespace
-
-struct NearestNeighbors::Impl {
-    FloatPoints data;            // the tree keeps a reference: must not move
-    std::vector<Vec3> points;    // exact coordinates for the returned distances
-    std::unique_ptr<Tree> tree;
-};
 
 NearestNeighbors::NearestNeighbors(const std::vector<Vec3>& points) : impl_(std::make_unique<Impl>()) {
     impl_->points = points;
     impl_->data.pts.reserve(points.size());
     for (const auto& p : points)
         impl_->data.pts.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
-    impl_->tree = std::make_unique<Tree>(3, impl_->data, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    impl_->tree = std::make_unique<detail::KdTree>(3, impl_->data, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 }
 
 NearestNeighbors::~NearestNeighbors() = default;
@@ -40,17 +17,26 @@ NearestNeighbors::NearestNeighbors(NearestNeighbors&&) noexcept = default;
 NearestNeighbors& NearestNeighbors::operator=(NearestNeighbors&&) noexcept = default;
 
 std::size_t NearestNeighbors::size() const { return impl_->points.size(); }
+bool NearestNeighbors::has_surface_grid() const { return impl_->grid != nullptr; }
 
-NearestNeighbors::Hit NearestNeighbors::nearest(const Vec3& q) const {
+NearestNeighbors::Hit NearestNeighbors::Impl::tree_nearest(const Vec3& q) const {
     Hit hit;
-    if (impl_->points.empty()) return hit;
+    if (points.empty()) return hit;
     const float qf[3] = {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
     std::uint32_t idx = 0;
     float d2 = 0;
-    if (impl_->tree->knnSearch(qf, 1, &idx, &d2) == 0) return hit;
+    if (tree->knnSearch(qf, 1, &idx, &d2) == 0) return hit;
     hit.index = static_cast<int>(idx);
-    hit.distance_sq_mm2 = (impl_->points[idx] - q).squaredNorm();
+    hit.distance_sq_mm2 = (points[idx] - q).squaredNorm();
     return hit;
+}
+
+NearestNeighbors::Hit NearestNeighbors::nearest(const Vec3& q) const {
+    if (impl_->grid) {
+        const Hit h = impl_->grid_nearest(q);
+        if (h.index >= 0) return h;
+    }
+    return impl_->tree_nearest(q);
 }
 
 std::vector<NearestNeighbors::Hit> NearestNeighbors::k_nearest(const Vec3& q, int k) const {

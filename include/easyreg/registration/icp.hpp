@@ -84,6 +84,10 @@ public:
     [[nodiscard]] const NearestNeighbors& neighbors() const { return tree_; }
     [[nodiscard]] double spacing_mm() const { return spacing_mm_; }  ///< median NN distance
     [[nodiscard]] bool normals_oriented() const { return normals_oriented_; }
+    /// For a target aligned against many times (the tracked model): nearest-neighbour lookups
+    /// through a surface grid of `cell_factor` × spacing cells within `band_mm` of the surface
+    /// (NearestNeighbors::build_surface_grid); same answers, several times faster.
+    void build_surface_grid(double band_mm = 10.0, double cell_factor = 1.0);
 
 private:
     PointCloud cloud_;
@@ -109,6 +113,12 @@ enum class IcpMethod {
 [[nodiscard]] std::vector<IcpMethod> all_icp_methods();
 [[nodiscard]] std::string method_name(IcpMethod method);  ///< e.g. "robust_point_to_plane"
 [[nodiscard]] IcpParams params_for(IcpMethod method);
+
+/// Frame-to-frame tracking settings for a method, from the previous frame's pose: pairs within
+/// 10 mm (the anatomy moves at most a few mm between 45 Hz frames), normals within 60 deg (the
+/// camera-facing scene never pairs with the far side of thin bone), 30 iterations, steps
+/// below 0.01 mm end it, and at most 2,500 scene points (an even stride) take part.
+[[nodiscard]] IcpParams tracking_params(IcpMethod method);
 
 /// The tracking/refinement form: the model's tree is built once (`model`), the scene points
 /// (camera frame) are brought into the model frame, so nothing is built per frame.

@@ -25,6 +25,13 @@ public:
     [[nodiscard]] std::vector<Hit> k_nearest(const Vec3& query, int k) const;
     [[nodiscard]] std::size_t size() const;
 
+    /// Precomputes, for every cell of a `cell_mm` grid within `band_mm` of the points, the
+    /// points that can be nearest to a query in that cell: nearest() then scans a short list
+    /// instead of walking the tree (several times faster), with exactly the same answers.
+    /// For a static cloud queried many times (a tracked model); costs ~0.1 s and a few MB.
+    void build_surface_grid(double cell_mm, double band_mm);
+    [[nodiscard]] bool has_surface_grid() const;
+
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;

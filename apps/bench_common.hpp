@@ -1,0 +1,26 @@
+#pragma once
+// Pieces every `easyreg bench …` command shares: statistics and the anatomy mesh list.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "easyreg/mesh.hpp"
+
+namespace easyreg::cli {
+
+/// Linear-interpolated quantile (q in [0, 1]); 0 for an empty sample.
+[[nodiscard]] double quantile(std::vector<double> v, double q);
+[[nodiscard]] inline double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
+
+struct BenchMesh {
+    std::string name;      ///< file name
+    TriangleMesh mesh;     ///< model frame, mm, oriented outward
+};
+
+/// Every .ply/.stl/.obj in `folder_or_files` (folders, or single files), sorted by name. A mesh
+/// whose size says it is not in mm is skipped with a message on stderr (recorded in
+/// `skipped`); none at all is an InputError.
+[[nodiscard]] std::vector<BenchMesh> load_bench_meshes(const std::vector<std::string>& folder_or_files,
+                                                       std::vector<std::pair<std::string, std::string>>* skipped);
+
+}  // namespace easyreg::cli
