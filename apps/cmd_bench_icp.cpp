@@ -50,7 +50,7 @@ struct Protocol {
 };
 
 Protocol protocol_for(bool quick) {
-    if (quick) return {{0.33}, {0.2, 0.6}, {0, 20, 40, 60}, 2};
+    if (quick) return {{0.33}, {0.2, 0.6}, {0, 30, 60}, 2};
     Protocol p{{0.33, 1.0}, {0.2, 0.6}, {}, 1000};
     for (int r = 0; r <= 100; r += 10) p.rotations.push_back(r);
     return p;
@@ -155,7 +155,8 @@ std::string plot_svg(const nlohmann::json& out, const Protocol& p) {
         for (double o : p.overlaps) {
             PlotPanel panel{"noise " + key(s) + " mm, overlap " + key(100 * o) + " %", {}};
             for (const auto& [name, m] : out["methods"].items()) {
-                PlotSeries ser{name, {}, {}};
+                const bool library = name.rfind("pcl_", 0) == 0 || name.rfind("open3d_", 0) == 0;
+                PlotSeries ser{name, {}, {}, library};
                 const auto& byr = m["conditions"]["sigma_" + key(s)]["overlap_" + key(o)]["rmse_by_rotation_mm"];
                 for (double r : p.rotations) {
                     ser.x.push_back(r);
@@ -165,7 +166,8 @@ std::string plot_svg(const nlohmann::json& out, const Protocol& p) {
             }
             panels.push_back(std::move(panel));
         }
-    return render_svg({"ICP methods: median RMSE against the true transform", "relative rotation (deg)",
+    return render_svg({"ICP methods: median RMSE against the true transform (dashed: PCL, Open3D)",
+                       "relative rotation (deg)",
                        "median RMSE (mm)", true, 2},
                       panels);
 }
@@ -231,7 +233,7 @@ void register_bench_icp(CLI::App& bench) {
                                             "Open3D's on partial noisy pairs of every anatomy mesh, with scores");
     cmd->add_option("--meshes", args->meshes, "anatomy meshes in mm: folders (every .ply/.stl/.obj) or files")
         ->capture_default_str()->check(CLI::ExistingPath);
-    cmd->add_flag("--quick", args->quick, "2 meshes, noise 0.33 mm, rotations 0-60 deg (under a minute)");
+    cmd->add_flag("--quick", args->quick, "the first 2 meshes, noise 0.33 mm, rotations 0, 30, 60 deg (under a minute)");
     cmd->add_option("--json", args->json, "write the results as JSON (keys: docs/benchmarks.md)");
     cmd->add_option("--plot", args->plot, "write RMSE vs rotation per method as an SVG chart");
     cmd->add_option("--seed", args->seed, "seed for cuts, axes and noise")->capture_default_str();

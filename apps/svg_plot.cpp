@@ -49,6 +49,7 @@ std::string render_svg(const PlotSpec& spec, const std::vector<PlotPanel>& panel
       << "' font-family='sans-serif' font-size='11'>\n<rect width='100%' height='100%' fill='white'/>\n";
     o << "<text x='" << W / 2 << "' y='20' text-anchor='middle' font-size='14'>" << esc(spec.title) << "</text>\n";
     std::vector<std::string> names;
+    std::vector<bool> dashed;
     for (std::size_t k = 0; k < panels.size(); ++k) {
         const double ox = (k % cols) * pw, oy = 30 + (k / cols) * ph;
         const double x0 = ox + ml, x1 = ox + pw - mr, y0 = oy + ph - mb, y1 = oy + mt;
@@ -76,8 +77,9 @@ std::string render_svg(const PlotSpec& spec, const std::vector<PlotPanel>& panel
         for (const auto& s : panels[k].series) {
             auto it = std::find(names.begin(), names.end(), s.name);
             const std::size_t ci = it == names.end() ? names.size() : static_cast<std::size_t>(it - names.begin());
-            if (it == names.end()) names.push_back(s.name);
-            o << "<polyline fill='none' stroke-width='1.6' stroke='" << kColours[ci % 14] << "' points='";
+            if (it == names.end()) names.push_back(s.name), dashed.push_back(s.dashed);
+            o << "<polyline fill='none' stroke-width='1.6' stroke='" << kColours[ci % 14] << "'"
+              << (s.dashed ? " stroke-dasharray='5,3'" : "") << " points='";
             for (std::size_t i = 0; i < s.x.size(); ++i) {
                 if (spec.log_y && s.y[i] <= 0) continue;
                 o << X(s.x[i]) << "," << Y(spec.log_y ? std::log10(s.y[i]) : s.y[i]) << " ";
@@ -88,7 +90,7 @@ std::string render_svg(const PlotSpec& spec, const std::vector<PlotPanel>& panel
     for (std::size_t i = 0; i < names.size(); ++i) {
         const double lx = cols * pw + 10, ly = 50 + i * 18.0;
         o << "<line x1='" << lx << "' x2='" << lx + 24 << "' y1='" << ly << "' y2='" << ly << "' stroke-width='3' stroke='"
-          << kColours[i % 14] << "'/><text x='" << lx + 30 << "' y='" << ly + 4 << "'>" << esc(names[i]) << "</text>\n";
+          << kColours[i % 14] << "'" << (dashed[i] ? " stroke-dasharray='5,3'" : "") << "/><text x='" << lx + 30 << "' y='" << ly + 4 << "'>" << esc(names[i]) << "</text>\n";
     }
     o << "</svg>\n";
     return o.str();

@@ -9,6 +9,7 @@ namespace easyreg::cli {
 struct PlotSeries {
     std::string name;
     std::vector<double> x, y;  ///< y <= 0 is skipped on a log axis
+    bool dashed = false;       ///< e.g. library baselines beside our own rows
 };
 
 struct PlotPanel {

@@ -96,6 +96,51 @@ TEST(Cli, BenchGlobalWritesTheDocumentedKeys) {
     EXPECT_EQ(run("bench").code, 2);
 }
 
+TEST(Cli, BenchIcpWritesScoresAndAPlot) {
+    // One real mesh, a small global set, the quick protocol (6 pairs), two of our methods and
+    // every library row: the documented keys, scores in [0, 100], an SVG a browser can show.
+    test::TempDir dir;
+    const auto r = run("bench icp --quick --points 1500 --meshes " + q(test::shared_data("vertebra_L3_vhm.ply")) +
+                       " --methods robust_point_to_plane fast_icp pcl_icp open3d_point_to_plane --json " +
+                       q(dir / "i.json") + " --plot " + q(dir / "i.svg"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream in(dir / "i.json");
+    const auto j = nlohmann::json::parse(in);
+    const auto& m = j.at("methods");
+    ASSERT_TRUE(m.contains("robust_point_to_plane") && m.contains("fast_icp") && m.contains("pcl_icp")) << m.dump();
+    for (const auto& [name, row] : m.items()) {
+        for (const char* key : {"median_rmse_mm", "median_time_ms", "registration_score", "tracking_score"})
+            ASSERT_TRUE(row.contains(key)) << name << " " << key;
+        EXPECT_EQ(row.at("pairs"), 6) << name;
+        EXPECT_GE(row.at("registration_score").get<double>(), 0.0);
+        EXPECT_LE(row.at("registration_score").get<double>(), 100.0);
+        EXPECT_TRUE(row.at("conditions").at("sigma_0.33").at("overlap_0.6").contains("rmse_by_rotation_mm"));
+    }
+    // At 0-60 deg and 60 % overlap robust point-to-plane is near the 0.33 mm noise floor.
+    EXPECT_LT(m.at("robust_point_to_plane").at("conditions").at("sigma_0.33").at("overlap_0.6")
+                  .at("rmse_by_rotation_mm").at("0").get<double>(), 0.5);
+    std::ifstream svg(dir / "i.svg");
+    const std::string text((std::istreambuf_iterator<char>(svg)), {});
+    EXPECT_EQ(text.rfind("<svg", 0), 0u);
+    EXPECT_NE(text.find("robust_point_to_plane"), std::string::npos);
+    EXPECT_EQ(run("bench icp --methods no_such_method --quick --no-baselines").code, 2);
+    EXPECT_EQ(run("bench icp --points 10").code, 2);
+}
+
+TEST(Cli, BenchTrackingFollowsAMovingSpine) {
+    test::TempDir dir;
+    const auto r = run("bench tracking --seconds 1 --methods robust_point_to_plane --json " + q(dir / "t.json"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream in(dir / "t.json");
+    const auto j = nlohmann::json::parse(in);
+    const auto& row = j.at("methods").at("robust_point_to_plane");
+    EXPECT_LT(row.at("median_translation_error_mm").get<double>(), 1.0);
+    EXPECT_LT(row.at("median_rotation_error_deg").get<double>(), 0.5);
+    EXPECT_EQ(row.at("frames_over_5mm"), 0);
+    EXPECT_GT(j.at("motion").at("peak_speed_mm_s").get<double>(), 50.0);
+    EXPECT_EQ(run("bench tracking --methods nonsense").code, 2);
+}
+
 TEST(Cli, ExitCodesMeanSomething) {
     test::TempDir dir;
     EXPECT_EQ(run("").code, 2);

@@ -150,6 +150,7 @@ IcpResult icp(const IcpTarget& target, const PointCloud& source, const Pose& T_i
     if (accelerated && energy > energy_accepted) {
         ++out.anderson_rejected;
         T = T_plain;
+        detail::find_pairs(target, src, T, p, set);  // the quality report reads these pairs
     }
     out.T_target_source = T;
     out.nu_mm = nu;
