@@ -1,5 +1,6 @@
 // easyreg bench icp: the paper's local-registration benchmark ("Simulation Experiment") — our
 // ICP family beside PCL's and Open3D's ICPs on the same pairs, with the composite scores.
+#include <algorithm>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -174,9 +175,6 @@ std::string plot_svg(const nlohmann::json& out, const Protocol& p) {
 
 int run_bench_icp(const BenchIcpArgs& a) {
     const Protocol p = protocol_for(a.quick);
-    std::vector<std::pair<std::string, std::string>> skipped;
-    std::vector<BenchMesh> meshes = load_bench_meshes(a.meshes, &skipped);
-    if (meshes.size() > p.max_meshes) meshes.resize(p.max_meshes);
     std::vector<IcpMethod> ours;
     for (IcpMethod m : all_icp_methods())
         if (a.only.empty() || std::count(a.only.begin(), a.only.end(), method_name(m))) ours.push_back(m);
@@ -184,7 +182,20 @@ int run_bench_icp(const BenchIcpArgs& a) {
     if (a.baselines)
         for (const auto& b : bench::available_icp_baselines())
             if (a.only.empty() || std::count(a.only.begin(), a.only.end(), b)) baselines.push_back(b);
+    for (const auto& name : a.only) {
+        const bool known = std::any_of(ours.begin(), ours.end(), [&](IcpMethod m) { return method_name(m) == name; }) ||
+                           std::count(baselines.begin(), baselines.end(), name);
+        if (known) continue;
+        if (name.rfind("open3d_", 0) == 0 || (!a.baselines && name.rfind("pcl_", 0) == 0))
+            std::cerr << "bench icp: " << name << " is not available (" << (a.baselines ? "built without Open3D" : "--no-baselines")
+                      << "); skipped\n";
+        else
+            throw UsageError("unknown method '" + name + "' in --methods");
+    }
     if (ours.empty() && baselines.empty()) throw UsageError("--methods matched no method");
+    std::vector<std::pair<std::string, std::string>> skipped;
+    std::vector<BenchMesh> meshes = load_bench_meshes(a.meshes, &skipped);
+    if (meshes.size() > p.max_meshes) meshes.resize(p.max_meshes);
 
     Results res;
     const std::size_t total = meshes.size() * p.sigmas.size() * p.overlaps.size() * p.rotations.size() *

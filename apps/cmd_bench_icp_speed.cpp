@@ -66,7 +66,8 @@ void BM_IcpRefine(benchmark::State& state) {
     IcpTarget model(c.model);
     if (state.range(2)) model.build_surface_grid();
     const Pose start = coarse ? start_pose(c, 3.0, 3.0) : start_pose(c, 0.7, 2.2);
-    const IcpParams params = coarse ? params_for(method) : tracking_params(method);
+    const IcpParams params = !coarse ? tracking_params(method)
+                             : method == IcpMethod::robust_point_to_plane ? refinement_params() : params_for(method);
     RefineResult r;
     for (auto _ : state) {
         r = refine(model, c.scene_camera, start, params);

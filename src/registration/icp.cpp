@@ -210,6 +210,12 @@ IcpParams params_for(IcpMethod m) {
     return p;
 }
 
+IcpParams refinement_params() {
+    IcpParams p = params_for(IcpMethod::robust_point_to_plane);
+    p.convergence_mm = 0.01;
+    return p;
+}
+
 IcpParams tracking_params(IcpMethod m) {
     IcpParams p = params_for(m);
     p.max_pair_distance_mm = 10.0;

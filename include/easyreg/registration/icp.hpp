@@ -120,6 +120,11 @@ enum class IcpMethod {
 /// below 0.01 mm end it, and at most 2,500 scene points (an even stride) take part.
 [[nodiscard]] IcpParams tracking_params(IcpMethod method);
 
+/// Refinement after global registration, on the model's structure: robust point-to-plane
+/// (`params_for(robust_point_to_plane)`) stopping at steps below 0.01 mm, a fiftieth of the
+/// AHAT noise's effect on the pose, instead of 0.001 mm.
+[[nodiscard]] IcpParams refinement_params();
+
 /// The tracking/refinement form: the model's tree is built once (`model`), the scene points
 /// (camera frame) are brought into the model frame, so nothing is built per frame.
 struct RefineResult {
