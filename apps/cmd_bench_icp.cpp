@@ -186,7 +186,10 @@ int run_bench_icp(const BenchIcpArgs& a) {
         const bool known = std::any_of(ours.begin(), ours.end(), [&](IcpMethod m) { return method_name(m) == name; }) ||
                            std::count(baselines.begin(), baselines.end(), name);
         if (known) continue;
-        if (name.rfind("open3d_", 0) == 0 || (!a.baselines && name.rfind("pcl_", 0) == 0))
+        static const std::vector<std::string> kAllBaselines{"pcl_icp", "pcl_icp_normals", "pcl_gicp",
+                                                           "open3d_point_to_point", "open3d_point_to_plane",
+                                                           "open3d_gicp"};
+        if (std::count(kAllBaselines.begin(), kAllBaselines.end(), name))
             std::cerr << "bench icp: " << name << " is not available (" << (a.baselines ? "built without Open3D" : "--no-baselines")
                       << "); skipped\n";
         else

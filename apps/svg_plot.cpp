@@ -40,6 +40,7 @@ std::string render_svg(const PlotSpec& spec, const std::vector<PlotPanel>& panel
                 xmin = std::min(xmin, s.x[i]), xmax = std::max(xmax, s.x[i]);
                 ymin = std::min(ymin, y), ymax = std::max(ymax, y);
             }
+    if (!std::isfinite(xmin) || !std::isfinite(ymin)) xmin = ymin = 0.0, xmax = ymax = 1.0;  // no data
     if (!(xmax > xmin)) xmax = xmin + 1;
     if (spec.log_y) ymin = std::floor(ymin), ymax = std::ceil(ymax);
     if (!(ymax > ymin)) ymax = ymin + 1;

@@ -75,11 +75,15 @@ TEST(NearestNeighbors, SurfaceGridGivesTheTreesAnswers) {
     std::mt19937_64 rng(4);
     std::normal_distribution<double> off(0.0, 6.0);
     std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
+    int ties = 0;
     for (int q = 0; q < 20000; ++q) {
         const Vec3 x = pts[pick(rng)] + Vec3(off(rng), off(rng), off(rng)) * (q % 10 == 0 ? 4.0 : 1.0);
         const auto a = tree.nearest(x), b = grid.nearest(x);
         ASSERT_NEAR(a.distance_sq_mm2, b.distance_sq_mm2, 1e-6) << "query " << x.transpose();
+        // The same point, unless two lie at the same distance to float precision.
+        if (a.index != b.index) ++ties;
     }
+    EXPECT_LE(ties, 2);
 }
 
 TEST(Icp, EveryMethodRecoversANoiseFreePairExactly) {
@@ -210,6 +214,64 @@ TEST(Icp, FlatPatchIsFlaggedIllConditionedAndBoneIsNot) {
     const IcpTarget bone(pair.target);
     const IcpResult rb = icp(bone, pair.source, Pose::Identity(), params_for(IcpMethod::robust_point_to_plane));
     EXPECT_FALSE(rb.ill_conditioned) << "conditioning " << rb.conditioning;
+}
+
+// A thin shell (a 70-degree cap of a 40 mm sphere, its inner wall 1.5 mm in): thin bone in miniature.
+PointCloud thin_shell(double spacing_deg) {
+    PointCloud c;
+    for (double th = 2; th <= 35; th += spacing_deg)
+        for (double ph = 0; ph < 360; ph += spacing_deg / std::sin(th * M_PI / 180.0)) {
+            const Vec3 n(std::sin(th * M_PI / 180) * std::cos(ph * M_PI / 180),
+                         std::sin(th * M_PI / 180) * std::sin(ph * M_PI / 180), std::cos(th * M_PI / 180));
+            c.points.push_back(40.0 * n);
+            c.normals.push_back(n);
+            c.points.push_back(38.5 * n);
+            c.normals.push_back(-n);
+        }
+    return c;
+}
+
+TEST(Icp, NormalTestKeepsTheFarWallOfThinAnatomyOut) {
+    const PointCloud shell = thin_shell(1.5);
+    const IcpTarget target(shell);
+    PointCloud outer;  // the wall a camera above sees
+    for (std::size_t i = 0; i < shell.size(); i += 2) {
+        outer.points.push_back(shell.points[i]);
+        outer.normals.push_back(shell.normals[i]);
+    }
+    // The source starts 1.2 mm inside the wall, 0.3 mm from its far side: most nearest
+    // neighbours are on the far side, whose normals point the other way.
+    const Pose T_true = test_motion(1.0, {1, 0, 0}, {0.2, 0.1, 1.2});
+    const PointCloud source = transformed(outer, T_true.inverse());
+    IcpParams with = params_for(IcpMethod::point_to_plane), without = with;
+    with.max_normal_angle_deg = 60.0;
+    without.max_normal_angle_deg = 180.0;
+    const IcpResult rw = icp(target, source, Pose::Identity(), with);
+    const IcpResult ro = icp(target, source, Pose::Identity(), without);
+    // Without the test the far wall captures the source and the fit looks confident.
+    EXPECT_GT(bench::rmse_against_truth(source, ro.T_target_source, T_true), 1.0);
+    EXPECT_GT(ro.inlier_fraction, 0.9);
+    // With it those pairs never count: the result does not claim the far wall as support.
+    EXPECT_LT(rw.inlier_fraction, 0.5) << "error " << bench::rmse_against_truth(source, rw.T_target_source, T_true);
+    // From 0.7 mm inside (mostly near-wall neighbours) it converges onto the right wall.
+    const Pose T_near = test_motion(1.0, {1, 0, 0}, {0.2, 0.1, 0.7});
+    const PointCloud near_source = transformed(outer, T_near.inverse());
+    EXPECT_LT(bench::rmse_against_truth(near_source, icp(target, near_source, Pose::Identity(), with).T_target_source, T_near),
+              0.05);
+}
+
+TEST(Icp, SubsamplingAndTheNuScheduleDoWhatTheySay) {
+    const auto pair = noisy_pair(1.0, 10.0, 0.33, 9);
+    const IcpTarget target(pair.target);
+    IcpParams p = params_for(IcpMethod::robust_point_to_plane);
+    const IcpResult all = icp(target, pair.source, Pose::Identity(), p);
+    p.max_source_points = 400;
+    const IcpResult few = icp(target, pair.source, Pose::Identity(), p);
+    EXPECT_LE(few.inliers, 400);
+    EXPECT_GT(all.inliers, 1000);
+    // ν ends at its floor: max(0.5 × spacing, 0.5 mm).
+    EXPECT_NEAR(all.nu_mm, std::max(0.5 * target.spacing_mm(), 0.5), 1e-9);
+    EXPECT_LT(bench::rmse_against_truth(pair.source, few.T_target_source, pair.T_target_source_true), 0.15);
 }
 
 TEST(Icp, RefineTracksWithTheModelTreeAndReportsQuality) {

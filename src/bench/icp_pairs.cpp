@@ -38,6 +38,7 @@ IcpPair make_icp_pair(const PointCloud& target_set, const PointCloud& source_set
         throw std::invalid_argument("ICP pair: both sets need normals and at least 100 points");
     if (!(s.partial_fraction > 0 && s.partial_fraction <= 1 && s.overlap >= 0 && s.overlap <= 1))
         throw std::invalid_argument("ICP pair: fractions out of range");
+    if (!(s.noise_sigma_mm >= 0.0)) throw std::invalid_argument("ICP pair: noise sigma must be >= 0");
     std::mt19937_64 rng(s.seed * 7919u + 17u);
     std::uniform_real_distribution<double> uni(0.0, 1.0);
     const Vec3 dir = random_unit(rng);
@@ -53,8 +54,10 @@ IcpPair make_icp_pair(const PointCloud& target_set, const PointCloud& source_set
     IcpPair pair;
     pair.target = slab(target_set, dir, quantile_of(proj, tgt_lo), quantile_of(proj, std::min(1.0, tgt_lo + f)));
     PointCloud src = slab(source_set, dir, quantile_of(proj, src_lo), quantile_of(proj, std::min(1.0, src_lo + f)));
-    std::normal_distribution<double> noise(0.0, s.noise_sigma_mm);
-    for (auto& p : src.points) p += Vec3(noise(rng), noise(rng), noise(rng));
+    if (s.noise_sigma_mm > 0.0) {  // σ = 0 is a noise-free pair (normal_distribution needs σ > 0)
+        std::normal_distribution<double> noise(0.0, s.noise_sigma_mm);
+        for (auto& p : src.points) p += Vec3(noise(rng), noise(rng), noise(rng));
+    }
     // Normals as a sensor pipeline would have them: PCA on the noisy points, sided like the truth.
     const std::vector<Vec3> true_normals = src.normals;
     src.normals.clear();

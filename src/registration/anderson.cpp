@@ -4,7 +4,8 @@
 
 namespace easyreg::detail {
 
-Eigen::VectorXd Anderson::step(const Eigen::VectorXd& u, const Eigen::VectorXd& g) {
+Eigen::VectorXd Anderson::step(const Eigen::VectorXd& u, const Eigen::VectorXd& g, bool& extrapolated) {
+    extrapolated = false;
     g_.push_back(g);
     f_.push_back(g - u);
     while (static_cast<int>(f_.size()) > window_ + 1) {
@@ -21,6 +22,7 @@ Eigen::VectorXd Anderson::step(const Eigen::VectorXd& u, const Eigen::VectorXd& 
     }
     const Eigen::VectorXd theta = dF.colPivHouseholderQr().solve(f_.back());
     if (!theta.allFinite()) return g;
+    extrapolated = true;
     return g - dG * theta;
 }
 

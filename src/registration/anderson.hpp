@@ -14,8 +14,9 @@ public:
         g_.clear();
         f_.clear();
     }
-    /// `u`: the current iterate; `g`: G(u). Returns the accelerated next iterate.
-    Eigen::VectorXd step(const Eigen::VectorXd& u, const Eigen::VectorXd& g);
+    /// `u`: the current iterate; `g`: G(u). Returns the accelerated next iterate; `extrapolated`
+    /// says whether it differs from g (false with no history or a degenerate system).
+    Eigen::VectorXd step(const Eigen::VectorXd& u, const Eigen::VectorXd& g, bool& extrapolated);
 
 private:
     int window_;

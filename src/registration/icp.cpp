@@ -62,7 +62,12 @@ void check_params(const IcpTarget& target, const IcpParams& p) {
         throw std::invalid_argument("sparse ICP needs 0 < p < 1");
     if (p.max_iterations < 1 || p.anderson_window < 1 || !(p.max_pair_distance_mm > 0.0))
         throw std::invalid_argument("ICP parameters out of range");
-    (void)target;
+    if (p.loss == IcpLoss::welsch &&
+        !(std::max(p.nu_floor_spacing_factor * target.spacing_mm(), p.nu_floor_min_mm) > 0.0))
+        throw std::invalid_argument("Welsch ICP needs a positive nu floor");
+    if (p.loss == IcpLoss::sparse_lp &&
+        !(p.sparse_start_threshold_mm > 0.0 && p.sparse_end_threshold_mm > 0.0 && p.sparse_mu_growth >= 1.0))
+        throw std::invalid_argument("sparse ICP thresholds must be > 0 and the growth >= 1");
 }
 
 }  // namespace
@@ -91,6 +96,7 @@ IcpResult icp(const IcpTarget& target, const PointCloud& source, const Pose& T_i
     if (p.loss == IcpLoss::sparse_lp) {
         sparse.z.assign(src.points.size(), Vec3::Zero());
         sparse.c.assign(src.points.size(), Vec3::Zero());
+        sparse.radius_mm = radius;
     }
     const Eigen::Matrix3d R0 = T_init.linear();
     detail::Anderson aa(p.anderson_window);
@@ -139,8 +145,7 @@ IcpResult icp(const IcpTarget& target, const PointCloud& source, const Pose& T_i
             break;
         }
         if (p.anderson) {
-            T = from_u(aa.step(to_u(T, R0), to_u(T_next, R0)), R0);
-            accelerated = true;
+            T = from_u(aa.step(to_u(T, R0), to_u(T_next, R0), accelerated), R0);
         } else {
             T = T_next;
         }

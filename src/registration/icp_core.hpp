@@ -24,8 +24,8 @@ struct IcpSource {
 [[nodiscard]] IcpSource select_source(const PointCloud& source, int max_points);
 
 /// Nearest-neighbour pairs at pose T_target_source, and for every source point that took part
-/// (back-facing ones, when skipped, do not) its residual to its nearest neighbour, capped at
-/// the pairing distance, whether or not the pair passed the normal test.
+/// (back-facing ones, when skipped, do not) the metric's residual to its nearest neighbour,
+/// capped at the pairing distance, whether or not the pair was kept (distance, normal test).
 struct PairSet {
     std::vector<IcpPair> pairs;
     std::vector<double> nn_residuals;
@@ -37,9 +37,10 @@ struct PairSet {
 void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T_target_source,
                 const IcpParams& params, PairSet& out);
 
-/// Σ ρ(r) over the nearest-neighbour residuals. Pairs dropped by the normal test still count
-/// with their nearest neighbour, so every step (which pairs fewer points) majorises this
-/// energy and the Anderson energy check compares like with like.
+/// Σ ρ(r) over the nearest-neighbour residuals, every source point counted the same way at
+/// every pose, so the Anderson energy check compares like with like. (It is the energy the
+/// point-to-point step majorises when no pair is dropped; for the point-to-plane step and with
+/// dropped pairs it is a consistent yardstick, not a guarantee.)
 [[nodiscard]] double icp_energy(const PairSet& set, const IcpParams& params, double nu_mm);
 
 /// Weighted rigid fit of the pairs' source points onto their targets (Kabsch, det fix):
@@ -55,6 +56,7 @@ void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T_
 /// C is the scaled dual.
 struct SparseState {
     std::vector<Vec3> z, c;
+    double radius_mm = 100.0;  ///< the source's extent, for the step-size test
 };
 /// The ADMM inner solve for fixed correspondences; returns the new T_target_source.
 [[nodiscard]] Pose sparse_point_to_point_step(const std::vector<IcpPair>& pairs, const Pose& T_target_source,

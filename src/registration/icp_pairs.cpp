@@ -95,11 +95,14 @@ void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T,
         }
         state[i] = 1;
         const auto hit = target.neighbors().nearest(pt);
-        if (hit.index < 0 || hit.distance_sq_mm2 > max_d2) continue;
+        if (hit.index < 0) continue;
         const Vec3& nt = tn[hit.index];
         const Vec3& q = tp[hit.index];
         const double r = p.metric == IcpMetric::point_to_plane ? nt.dot(pt - q) : std::sqrt(hit.distance_sq_mm2);
-        nn_res[i] = std::abs(r);
+        // The energy's residual for every point, paired or not, so it changes continuously
+        // when a point crosses the pairing distance.
+        nn_res[i] = std::min(std::abs(r), p.max_pair_distance_mm);
+        if (hit.distance_sq_mm2 > max_d2) continue;
         if (check_normals) {
             const double c = ns.dot(nt);
             if ((oriented ? c : std::abs(c)) < min_cos) continue;

@@ -29,12 +29,15 @@ void NearestNeighbors::build_surface_grid(double cell_mm, double band_mm) {
     Aabb box = bounding_box(impl_->points);
     const Vec3 lo = box.min - Vec3::Constant(band_mm), hi = box.max + Vec3::Constant(band_mm);
     const Vec3 span = hi - lo;
+    double cells_d = 1.0;
+    for (int a = 0; a < 3; ++a) cells_d *= std::max(1.0, std::ceil(span[a] / cell_mm));
+    if (!(cells_d <= 20'000'000.0))  // also catches NaN spans
+        throw std::invalid_argument("surface grid: " + std::to_string(cells_d) + " cells; use a larger cell");
     for (int a = 0; a < 3; ++a) {
         g->origin[a] = static_cast<float>(lo[a]);
         g->dims[a] = std::max(1, static_cast<int>(std::ceil(span[a] / cell_mm)));
     }
     const std::size_t cells = static_cast<std::size_t>(g->dims[0]) * g->dims[1] * g->dims[2];
-    if (cells > 50'000'000) throw std::invalid_argument("surface grid: too many cells; use a larger cell");
     g->inv_cell = static_cast<float>(1.0 / cell_mm);
     const auto cell = static_cast<float>(cell_mm);
     const double half_diag = 0.5 * std::sqrt(3.0) * cell_mm;
@@ -72,6 +75,8 @@ void NearestNeighbors::build_surface_grid(double cell_mm, double band_mm) {
         g->start[i] = static_cast<std::uint32_t>(total);
         total += per_cell[i].size();
     }
+    if (total > std::numeric_limits<std::uint32_t>::max())
+        throw std::invalid_argument("surface grid: too many candidates; use a smaller band");
     g->start[cells] = static_cast<std::uint32_t>(total);
     g->cand.reserve(total);
     g->cand_xyzr.reserve(total);

@@ -51,7 +51,7 @@ Pose sparse_point_to_point_step(const std::vector<IcpPair>& pairs, const Pose& T
             primal = std::max(primal, res.norm());
         }
         const double dual = (T_new.translation() - T.translation()).norm() +
-                            Eigen::AngleAxisd(T_new.linear() * T.linear().transpose()).angle() * 100.0;
+                            Eigen::AngleAxisd(T_new.linear() * T.linear().transpose()).angle() * st.radius_mm;
         T = T_new;
         mu = std::min(mu_max, mu * prm.sparse_mu_growth);
         if (primal < prm.convergence_mm && dual < prm.convergence_mm) break;

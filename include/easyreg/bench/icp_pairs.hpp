@@ -35,8 +35,9 @@ struct IcpPair {
 /// RMS distance between the source points placed by `T_estimate` and by `T_true` (mm).
 [[nodiscard]] double rmse_against_truth(const PointCloud& source, const Pose& T_estimate, const Pose& T_true);
 
-/// The paper's S_m = 100·[1 − (λ·E/E_max + (1−λ)·T/T_max)]: 100 for the most accurate and
-/// fastest method, 0 for the worst on both. λ = 0.7 scores registration, 0.15 tracking.
+/// The paper's S_m = 100·[1 − (λ·E/E_max + (1−λ)·T/T_max)]: 0 for a method that is the least
+/// accurate and the slowest, approaching 100 as its error and time approach zero relative to
+/// the worst. λ = 0.7 scores registration, 0.15 tracking.
 [[nodiscard]] double composite_score(double median_rmse, double max_median_rmse, double median_time,
                                      double max_median_time, double lambda);
 

@@ -68,7 +68,7 @@ inline FeatureParams ahat_model_features() {
 }
 
 /// The polish after the TLS solver: robust point-to-plane ICP (Welsch) of the camera-facing
-/// model points onto the thinned scene, 25 iterations, ν floor 0.8 mm (a quarter of the
+/// model points onto the thinned scene, 25 iterations, ν floor 0.8 mm (a fifth of the
 /// scene's 4 mm voxel spacing), no normal test (the scene normals are PCA on a 4 mm grid).
 inline IcpParams polish_icp_params() {
     IcpParams p = params_for(IcpMethod::robust_point_to_plane);

@@ -42,8 +42,8 @@ struct IcpParams {
     double nu_floor_min_mm = 0.5;
     // Sparse ICP: ℓp exponent and the ADMM continuation, given as the residual length below
     // which the ℓp shrinkage treats a pair as an inlier: it starts at sparse_start_threshold_mm
-    // and tightens (the penalty μ grows by sparse_mu_growth per ADMM step) towards
-    // sparse_end_threshold_mm. Bouaziz et al. state μ for clouds scaled to a unit box; in mm
+    // and tightens as the penalty μ grows by sparse_mu_growth per ADMM step (with the defaults,
+    // to ~0.35 mm after 30 steps), never below sparse_end_threshold_mm. Bouaziz et al. state μ for clouds scaled to a unit box; in mm
     // the thresholds are the honest form of the same schedule.
     double sparse_p = 0.4;
     double sparse_start_threshold_mm = 10.0;
@@ -64,8 +64,8 @@ struct IcpResult {
     Pose T_target_source = Pose::Identity();
     bool converged = false;       ///< stopped by the convergence test, not the iteration cap
     int iterations = 0;           ///< correspondence updates used
-    double rmse_mm = 0.0;         ///< over inliers: point-to-plane residual if the target has
-                                  ///< normals, else point distance
+    double rmse_mm = 0.0;         ///< over inliers, point-to-plane residual (the target's normals,
+                                  ///< PCA-estimated when it came without)
     double inlier_fraction = 0.0; ///< of the source points used
     int inliers = 0;
     double time_ms = 0.0;
@@ -86,7 +86,7 @@ public:
     [[nodiscard]] bool normals_oriented() const { return normals_oriented_; }
     /// For a target aligned against many times (the tracked model): nearest-neighbour lookups
     /// through a surface grid of `cell_factor` × spacing cells within `band_mm` of the surface
-    /// (NearestNeighbors::build_surface_grid); same answers, several times faster.
+    /// (NearestNeighbors::build_surface_grid); the same nearest points, 1.5–2× faster.
     void build_surface_grid(double band_mm = 10.0, double cell_factor = 1.0);
 
 private:

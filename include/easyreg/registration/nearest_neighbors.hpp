@@ -27,8 +27,10 @@ public:
 
     /// Precomputes, for every cell of a `cell_mm` grid within `band_mm` of the points, the
     /// points that can be nearest to a query in that cell: nearest() then scans a short list
-    /// instead of walking the tree (several times faster), with exactly the same answers.
-    /// For a static cloud queried many times (a tracked model); costs ~0.1 s and a few MB.
+    /// instead of walking the tree (1.5–2× faster in tracking), with the same nearest point
+    /// (up to float ties). For a static cloud queried many times (a tracked model): ~0.1 s and
+    /// tens of MB for a 5,000-point spine at 3 mm cells. Throws std::invalid_argument when the
+    /// grid would be too large.
     void build_surface_grid(double cell_mm, double band_mm);
     [[nodiscard]] bool has_surface_grid() const;
 
