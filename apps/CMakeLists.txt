@@ -8,6 +8,7 @@ add_executable(easyreg
   bench_common.cpp
   svg_plot.cpp
   cmd_bench_global.cpp
+  cmd_calibrate.cpp
   cmd_bench_icp.cpp
   cmd_bench_icp_speed.cpp
   cmd_bench_tracking.cpp

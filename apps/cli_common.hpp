@@ -43,6 +43,7 @@ void register_simulate(CLI::App& app);
 void register_inspect(CLI::App& app);
 void register_export(CLI::App& app);
 void register_bench(CLI::App& app);
+void register_calibrate(CLI::App& app);
 void register_bench_global(CLI::App& bench);
 void register_bench_solver(CLI::App& bench);
 void register_bench_icp(CLI::App& bench);

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     register_inspect(app);
     register_export(app);
     register_bench(app);
+    register_calibrate(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

@@ -2,6 +2,7 @@ set(EASYREG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unknown-pragmas)
 
 # Core: geometry, camera models, model preparation. No I/O, no logging.
 add_library(easyreg_core STATIC
+  core/camera_fov.cpp
   core/camera_model.cpp
   core/frame_cloud.cpp
   core/geometry.cpp
@@ -9,6 +10,7 @@ add_library(easyreg_core STATIC
   core/plane.cpp
   core/model_prep.cpp
   core/model_box_crop.cpp
+  core/rigid_fit.cpp
   core/raycast.cpp)
 target_include_directories(easyreg_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(easyreg_core PUBLIC Eigen3::Eigen)
@@ -18,6 +20,7 @@ target_compile_options(easyreg_core PRIVATE ${EASYREG_WARNINGS})
 add_library(easyreg_io STATIC
   io/camera_io.cpp
   io/crc32.cpp
+  io/depth_correction_io.cpp
   io/file_util.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
@@ -46,6 +49,7 @@ add_library(easyreg_registration STATIC
   registration/global_registration.cpp
   registration/max_clique.cpp
   registration/anderson.cpp
+  registration/depth_correction.cpp
   registration/icp.cpp
   registration/icp_pairs.cpp
   registration/icp_point_to_plane.cpp

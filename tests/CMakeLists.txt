@@ -7,6 +7,7 @@ add_executable(easyreg_tests
   test_frame_cloud.cpp
   test_global_registration.cpp
   test_icp.cpp
+  test_depth_correction.cpp
   test_mesh_io.cpp
   test_model_prep.cpp
   test_recording.cpp

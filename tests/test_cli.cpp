@@ -8,7 +8,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "easyreg/frame_cloud.hpp"
 #include "easyreg/mesh_io.hpp"
+#include "easyreg/raycast.hpp"
+#include "easyreg/recording.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -139,6 +142,65 @@ TEST(Cli, BenchTrackingFollowsAMovingSpine) {
     EXPECT_EQ(row.at("frames_over_5mm"), 0);
     EXPECT_GT(j.at("motion").at("peak_speed_mm_s").get<double>(), 50.0);
     EXPECT_EQ(run("bench tracking --methods nonsense").code, 2);
+}
+
+TEST(Cli, CalibrateDepthCorrectionOnASimulatedRecording) {
+    // The simulator's skin reads ~6 mm too far along every ray. Tool points: the true surface
+    // under a sparse set of the measured pixels, as a tracked probe would touch it.
+    test::TempDir dir;
+    const auto mesh_path = test::bundled_data("spine_lumbar_L1-L5_vhm.ply");
+    ASSERT_EQ(run("simulate --model " + q(mesh_path) + " --frames 3 -o " + q(dir / "s.ereg")).code, 0);
+    RecordingReader reader(dir / "s.ereg");
+    const auto rec = reader.next();
+    ASSERT_TRUE(rec && rec->T_camera_model_truth);
+    TriangleMesh mesh = read_mesh(mesh_path);
+    const MeshRaycaster caster(mesh);
+    const Pose T_model_camera = rec->T_camera_model_truth->inverse();
+    const Vec3 centre_camera = *rec->T_camera_model_truth * bounding_box(mesh.vertices).center();
+    std::ofstream csv(dir / "tool.csv");
+    csv << "x,y,z\n";
+    int written = 0;
+    const auto& cam = reader.camera();
+    for (int v = 0; v < cam.height(); v += 6)
+        for (int u = 0; u < cam.width(); u += 6) {
+            const std::uint16_t d = rec->frame.depth_mm[static_cast<std::size_t>(v) * cam.width() + u];
+            const auto ray = cam.ray(u, v);
+            if (!ray || d == 0 || d >= 4090) continue;
+            const auto hit = caster.intersect(T_model_camera.translation(), T_model_camera.linear() * *ray);
+            if (!hit) continue;
+            const Vec3 truth = hit->t * *ray;
+            if ((truth - centre_camera).norm() > 70.0 || std::abs(d - hit->t) > 12.0) continue;
+            csv << truth.x() << "," << truth.y() << "," << truth.z() << "\n";
+            ++written;
+        }
+    csv.close();
+    ASSERT_GT(written, 40);
+    std::ostringstream region;
+    region << centre_camera.x() << "," << centre_camera.y() << "," << centre_camera.z() << ",70";
+    const auto r = run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " +
+                       q(dir / "tool.csv") + " --region " + region.str() + " -o " + q(dir / "c.json"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::cout << r.out;
+    std::ifstream in(dir / "c.json");
+    const auto j = nlohmann::json::parse(in);
+    EXPECT_GT(j.at("reduction").get<double>(), 0.7) << r.out;
+    EXPECT_GT(j.at("before").at("median_mm").get<double>(), 3.0) << r.out;
+    EXPECT_LT(j.at("after").at("median_mm").get<double>(), 1.0) << r.out;
+    // Mistakes: a malformed region, a tool-point file with a bad line, too few points.
+    EXPECT_EQ(run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " +
+                  q(dir / "tool.csv") + " --region 1,2,3 -o " + q(dir / "x.json")).code, 2);
+    std::ofstream(dir / "bad.csv") << "1,2,3\nfour,5,6\n";
+    auto bad = run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " + q(dir / "bad.csv") +
+                   " -o " + q(dir / "x.json"));
+    EXPECT_EQ(bad.code, 3);
+    EXPECT_NE(bad.out.find("bad.csv:2"), std::string::npos) << bad.out;
+    std::ofstream(dir / "two.csv") << "0,0,500\n1,0,500\n";
+    EXPECT_EQ(run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " + q(dir / "two.csv") +
+                  " -o " + q(dir / "x.json")).code, 3);
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.json"));
+    const auto fov = run("calibrate fov " + q(test::bundled_data("ahat/ahat_lut_sttar.npy")));
+    EXPECT_EQ(fov.code, 0) << fov.out;
+    EXPECT_NE(fov.out.find(" x "), std::string::npos);
 }
 
 TEST(Cli, ExitCodesMeanSomething) {

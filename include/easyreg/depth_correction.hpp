@@ -1,0 +1,59 @@
+#pragma once
+// The paper's region-specific depth-error correction ("Region-Specific Depth Sensor Error
+// Correction"): AHAT reads skin and plastic a few mm too far and slightly tilted; a rigid
+// correction (R, t) fitted to tool-traced ground-truth points inside a region is applied to
+// the measured points of that region before registration. Core: no I/O.
+#include <vector>
+
+#include "easyreg/roi.hpp"
+#include "easyreg/types.hpp"
+
+namespace easyreg {
+
+struct DepthCorrection {
+    Pose T_corrected_measured = Pose::Identity();  ///< camera frame, mm
+    Region region;                                  ///< camera frame; monostate: everywhere
+};
+
+/// Measured camera-frame points inside the correction's region moved by it; the rest (and
+/// normals outside) unchanged. Normals inside are rotated.
+[[nodiscard]] PointCloud apply_depth_correction(const DepthCorrection& correction, const PointCloud& measured);
+
+struct DepthCorrectionParams {
+    double max_pair_distance_mm = 15.0;  ///< a tool point farther than this from every measured
+                                         ///< point is not paired (it was traced off the surface)
+    int iterations = 50;                 ///< re-pair after each fit until the fit stops moving
+    double convergence_mm = 1e-3;
+};
+
+/// Error of tool points against a measured surface: each point's distance to the surface, i.e.
+/// to its foot on the plane through its 8 nearest measured points.
+struct PointErrors {
+    std::vector<double> distance_mm;  ///< one per paired tool point
+    [[nodiscard]] double median_mm() const;
+};
+
+struct DepthCorrectionFit {
+    DepthCorrection correction;
+    int tool_points = 0, paired = 0;
+    PointErrors before, after;          ///< the tool points inside the region
+    double reduction = 0.0;             ///< 1 − median after / median before
+};
+
+/// Nearest-neighbour pairing of each ground-truth tool point L_i (camera frame) to the measured
+/// surface — the foot of L_i on the plane through its nearest measured points, so the pairing
+/// does not inherit the sensor's ~2 mm sample spacing — then the rigid (R, t) taking the paired
+/// measured points onto the L_i (centroids + SVD with the determinant fix), re-paired and
+/// re-fitted until stable. Only tool points and
+/// measured points inside `region` take part. Throws std::invalid_argument with fewer than 3
+/// paired points or when the paired points are collinear (no rotation is determined).
+[[nodiscard]] DepthCorrectionFit fit_depth_correction(const PointCloud& measured_camera,
+                                                      const std::vector<Vec3>& tool_points_camera,
+                                                      const Region& region,
+                                                      const DepthCorrectionParams& params = {});
+
+/// Per-point errors of `tool_points` against the surface `cloud` samples, for reporting.
+[[nodiscard]] PointErrors tool_point_errors(const PointCloud& cloud, const std::vector<Vec3>& tool_points,
+                                            double max_pair_distance_mm);
+
+}  // namespace easyreg
