@@ -23,7 +23,7 @@ set(EASYREG_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(MPI COMPONENTS C)          # before PCL: VTK's targets reference MPI::MPI_C
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search features)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Ceres 2.1 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)

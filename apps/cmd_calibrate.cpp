@@ -1,11 +1,13 @@
 // easyreg calibrate …: the calibration steps users run before surgery. Each writes a file
 // `serve` and `replay` accept (docs/calibration.md).
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cli_common.hpp"
+#include "easyreg/calibration/intrinsics.hpp"
 #include "easyreg/camera_fov.hpp"
 #include "easyreg/camera_io.hpp"
 #include "easyreg/depth_correction.hpp"
@@ -13,6 +15,7 @@
 #include "easyreg/errors.hpp"
 #include "easyreg/file_util.hpp"
 #include "easyreg/frame_cloud.hpp"
+#include "easyreg/image_io.hpp"
 #include "easyreg/recording.hpp"
 
 namespace easyreg::cli {
@@ -113,6 +116,115 @@ int run_depth_correction(const DepthCorrectionArgs& a) {
     return kOk;
 }
 
+struct IntrinsicsArgs {
+    std::vector<std::string> images;
+    std::string recording, board, camera_model = "pinhole", output, coverage, json;
+    int every = 1;
+    double square_mm = 0.0, eval_fraction = 0.3;
+    bool fix_aspect_ratio = false;
+    std::uint64_t seed = 1;
+};
+
+ChessboardSpec parse_board(const std::string& text, double square_mm) {
+    ChessboardSpec b;
+    char x = 0;
+    std::istringstream in(text);
+    std::string extra;
+    if (!(in >> b.cols >> x >> b.rows) || (x != 'x' && x != 'X') || (in >> extra) || b.cols < 2 || b.rows < 2)
+        throw UsageError("--board '" + text + "': expected COLSxROWS of inner corners, e.g. 9x6");
+    b.square_mm = square_mm;
+    return b;
+}
+
+std::vector<GrayImage> load_images(const IntrinsicsArgs& a) {
+    std::vector<GrayImage> out;
+    if (!a.recording.empty()) {
+        RecordingReader reader(a.recording);
+        for (int i = 0;; ++i) {
+            const auto rec = reader.next();
+            if (!rec) break;
+            if (i % a.every != 0) continue;
+            out.push_back(normalise_active_brightness(rec->frame.active_brightness, rec->frame.width, rec->frame.height,
+                                                      "frame " + std::to_string(i)));
+        }
+        if (out.empty()) throw InputError(a.recording + ": no intact frames");
+        return out;
+    }
+    std::vector<std::filesystem::path> files;
+    for (const auto& in : a.images) {
+        if (std::filesystem::is_directory(in)) {
+            for (const auto& e : std::filesystem::directory_iterator(in)) {
+                const std::string ext = lower_extension(e.path());
+                if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff")
+                    files.push_back(e.path());
+            }
+        } else {
+            files.emplace_back(in);
+        }
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw InputError("--images: no images found");
+    for (const auto& f : files) out.push_back(read_gray_image(f));
+    return out;
+}
+
+int run_intrinsics(const IntrinsicsArgs& a) {
+    if (a.images.empty() == a.recording.empty()) throw UsageError("give either --images or --recording");
+    if (a.camera_model != "pinhole")
+        throw UsageError("--camera-model " + a.camera_model + ": only pinhole is implemented so far");
+    const ChessboardSpec board = parse_board(a.board, a.square_mm);
+    const std::vector<GrayImage> images = load_images(a);
+    IntrinsicsParams p;
+    p.eval_fraction = a.eval_fraction;
+    p.seed = a.seed;
+    p.fix_aspect_ratio = a.fix_aspect_ratio;
+    auto bar = [](int done, int total) {
+        const int w = 30, fill = total ? done * w / total : w;
+        std::cerr << "\rcorners [" << std::string(fill, '#') << std::string(w - fill, ' ') << "] " << done << "/" << total
+                  << std::flush;
+        if (done == total) std::cerr << "\n";
+    };
+    IntrinsicsResult r;
+    try {
+        r = calibrate_intrinsics(images, board, p, bar);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(e.what());
+    }
+    const auto& c = r.camera;
+    std::cout << std::fixed << std::setprecision(3) << "fx " << c.fx << "  fy " << c.fy << "  cx " << c.cx << "  cy "
+              << c.cy << "  (" << c.width << "x" << c.height << ")\n"
+              << "distortion k1 k2 p1 p2 k3: " << std::setprecision(5) << c.distortion[0] << " " << c.distortion[1]
+              << " " << c.distortion[2] << " " << c.distortion[3] << " " << c.distortion[4] << "\n"
+              << std::setprecision(3) << "reprojection RMSE per image: calibration " << r.calibration_mean_px << " ± "
+              << r.calibration_sd_px << " px (" << r.calibration_images << " images, OpenCV RMS " << r.opencv_rms_px
+              << "), held out " << r.evaluation_mean_px << " ± " << r.evaluation_sd_px << " px (" << r.evaluation_images
+              << " images)\n";
+    nlohmann::json rep = {{"camera", {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width},
+                                      {"height", c.height}, {"distortion", c.distortion}}},
+                          {"opencv_rms_px", r.opencv_rms_px},
+                          {"calibration", {{"images", r.calibration_images}, {"mean_px", r.calibration_mean_px},
+                                           {"sd_px", r.calibration_sd_px}}},
+                          {"evaluation", {{"images", r.evaluation_images}, {"mean_px", r.evaluation_mean_px},
+                                          {"sd_px", r.evaluation_sd_px}}}};
+    std::vector<std::vector<Eigen::Vector2d>> all_corners;
+    for (const auto& im : r.images) {
+        if (!im.found) std::cout << "rejected " << im.name << ": " << im.rejected_reason << "\n";
+        rep["images"].push_back({{"name", im.name}, {"found", im.found}, {"held_out", im.held_out},
+                                 {"rmse_px", im.rmse_px}, {"rejected_reason", im.rejected_reason}});
+        if (im.found) all_corners.push_back(im.corners);
+    }
+    save_camera_yaml(a.output, c, {{"reprojection_rmse_calibration_px", r.calibration_mean_px},
+                                   {"reprojection_rmse_evaluation_px", r.evaluation_mean_px},
+                                   {"square_mm", board.square_mm}});
+    const std::string coverage = a.coverage.empty()
+                                     ? (std::filesystem::path(a.output).replace_extension("").string() + "_coverage.png")
+                                     : a.coverage;
+    save_corner_coverage_png(coverage, c.width, c.height, all_corners);
+    std::cout << "wrote " << a.output << " and " << coverage << "\n";
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << rep.dump(2) << "\n"; });
+    return kOk;
+}
+
 }  // namespace
 
 void register_calibrate(CLI::App& app) {
@@ -125,6 +237,25 @@ void register_calibrate(CLI::App& app) {
         ->required()->check(CLI::ExistingFile);
     f->add_option("--json", fov->json, "also write the result as JSON");
     f->callback([fov] { run_guarded("calibrate fov", [&] { return run_fov(*fov); }); });
+
+    auto ia = std::make_shared<IntrinsicsArgs>();
+    auto* in = cal->add_subcommand("intrinsics", "Checkerboard intrinsics from photographs or AHAT reflectivity frames");
+    in->add_option("--images", ia->images, "folders of images and/or image files (PNG, JPEG, ...)");
+    in->add_option("--recording", ia->recording, "AHAT recording (.ereg): calibrate on its active-brightness frames")
+        ->check(CLI::ExistingFile);
+    in->add_option("--every", ia->every, "with --recording: use every n-th frame")->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    in->add_option("--board", ia->board, "inner corners COLSxROWS, e.g. 9x6")->required();
+    in->add_option("--square-mm", ia->square_mm, "chessboard square size in mm")->required()->check(CLI::PositiveNumber);
+    in->add_option("--camera-model", ia->camera_model, "pinhole (fisheye: not yet)")->capture_default_str();
+    in->add_option("--eval-fraction", ia->eval_fraction, "share of board images held out for evaluation (0: none)")
+        ->capture_default_str()->check(CLI::Range(0.0, 0.9));
+    in->add_flag("--fix-aspect-ratio", ia->fix_aspect_ratio, "force fx = fy");
+    in->add_option("--seed", ia->seed, "which images are held out")->capture_default_str();
+    in->add_option("--coverage", ia->coverage, "corner-coverage PNG (default: next to -o, *_coverage.png)");
+    in->add_option("--json", ia->json, "per-image report as JSON");
+    in->add_option("-o,--output", ia->output, "camera file (OpenCV YAML)")->required();
+    in->callback([ia] { run_guarded("calibrate intrinsics", [&] { return run_intrinsics(*ia); }); });
 
     auto dc = std::make_shared<DepthCorrectionArgs>();
     auto* d = cal->add_subcommand("depth-correction",

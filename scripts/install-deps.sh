@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev libceres-dev libflann-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  opencv-doc   # OpenCV's chessboard photographs, used by the calibration tests
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.
 if [[ "${EASYREG_WITH_OPEN3D:-0}" == "1" ]]; then packages+=(libopen3d-dev); fi

@@ -22,13 +22,15 @@ add_library(easyreg_io STATIC
   io/crc32.cpp
   io/depth_correction_io.cpp
   io/file_util.cpp
+  io/image_io.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
   io/ply_io.cpp
   io/recording.cpp
   io/recording_summary.cpp
   io/stl_obj_io.cpp)
-target_link_libraries(easyreg_io PUBLIC easyreg_core PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB ${PCL_LIBRARIES})
+target_link_libraries(easyreg_io PUBLIC easyreg_core PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB ${PCL_LIBRARIES}
+  opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(easyreg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_io PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(easyreg_io PRIVATE ${EASYREG_WARNINGS})
@@ -77,3 +79,9 @@ if(Open3D_FOUND)
 else()
   message(STATUS "Open3D not found: benchmarks run without the Open3D baselines (apt-get install libopen3d-dev)")
 endif()
+
+# Calibration: checkerboard intrinsics (OpenCV inside the .cpp files only).
+add_library(easyreg_calibration STATIC calibration/intrinsics.cpp)
+target_link_libraries(easyreg_calibration PUBLIC easyreg_core PRIVATE opencv_core opencv_imgproc opencv_calib3d)
+target_include_directories(easyreg_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_options(easyreg_calibration PRIVATE ${EASYREG_WARNINGS})

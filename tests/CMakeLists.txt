@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_executable(easyreg_tests
+  test_calibration.cpp
   test_camera.cpp
   test_cli.cpp
   test_frame_cloud.cpp
@@ -14,7 +15,8 @@ add_executable(easyreg_tests
   test_scenario.cpp
   test_simulator.cpp
   test_tls_solver.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines
+target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration
+  opencv_core opencv_calib3d
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
   EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"

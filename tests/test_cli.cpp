@@ -203,6 +203,38 @@ TEST(Cli, CalibrateDepthCorrectionOnASimulatedRecording) {
     EXPECT_NE(fov.out.find(" x "), std::string::npos);
 }
 
+TEST(Cli, CalibrateIntrinsicsOnOpenCvsPhotographs) {
+    test::TempDir dir;
+    const std::filesystem::path data = "/usr/share/doc/opencv-doc/examples/data";
+    std::string files;
+    for (int i = 1; i <= 14; ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "left%02d.jpg", i);
+        if (std::filesystem::exists(data / name)) files += " " + q(data / name);
+    }
+    ASSERT_FALSE(files.empty()) << "apt-get install opencv-doc";
+    const auto r = run("calibrate intrinsics --images" + files + " --board 9x6 --square-mm 25 -o " + q(dir / "cam.yaml") +
+                       " --json " + q(dir / "rep.json"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("held out"), std::string::npos) << r.out;
+    EXPECT_TRUE(std::filesystem::exists(dir / "cam_coverage.png"));
+    std::ifstream in(dir / "rep.json");
+    const auto j = nlohmann::json::parse(in);
+    EXPECT_EQ(j.at("evaluation").at("images"), 3);
+    EXPECT_NEAR(j.at("camera").at("fx").get<double>(), 536.0, 10.0);
+    // The YAML is a camera file every other command accepts.
+    const auto fov = run("calibrate fov " + q(dir / "cam.yaml"));
+    EXPECT_EQ(fov.code, 0) << fov.out;
+    EXPECT_NE(fov.out.find("pinhole"), std::string::npos) << fov.out;
+    EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9-6 --square-mm 25 -o x.yaml").code, 2);
+    EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9x6 --square-mm 25 --camera-model fisheye -o x.yaml").code, 2);
+    const auto none = run("calibrate intrinsics --images " + q(data / "left01.jpg") + " --board 7x7 --square-mm 25 -o " +
+                          q(dir / "x.yaml"));
+    EXPECT_EQ(none.code, 3) << none.out;
+    EXPECT_NE(none.out.find("found in 0 of 1"), std::string::npos) << none.out;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.yaml"));
+}
+
 TEST(Cli, ExitCodesMeanSomething) {
     test::TempDir dir;
     EXPECT_EQ(run("").code, 2);

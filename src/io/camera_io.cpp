@@ -1,4 +1,5 @@
 #include "easyreg/camera_io.hpp"
+#include "easyreg/image_io.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -213,9 +214,10 @@ std::unique_ptr<CameraModel> load_camera(const std::filesystem::path& path) {
     const std::string ext = lower_extension(path);
     if (ext == ".npy") return load_unit_ray_table_npy(path);
     if (ext == ".json") return camera_from_json(path);
+    if (ext == ".yaml" || ext == ".yml") return std::make_unique<PinholeCamera>(read_camera_yaml(path));
     if (ext != ".ecam")
         throw InputError(path.string() + ": unknown camera file type '" + ext +
-                         "' (expected .npy, .json or .ecam)");
+                         "' (expected .npy, .json, .yaml (calibrate intrinsics) or .ecam)");
     const auto b = read_file_bytes(path);
     detail::ByteReader r(b.data(), b.size(), path.string());
     char magic[4];

@@ -1,0 +1,58 @@
+#pragma once
+// Checkerboard intrinsics (paper: "Camera Calibration and Registration"): chessboard corners
+// with sub-pixel refinement, OpenCV's calibration on a calibration split, reprojection error
+// on the held-out split (the paper: 70/30 of 100 AHAT reflectivity frames, 0.148 ± 0.053 px
+// and 0.162 ± 0.040 px). OpenCV stays inside the .cpp; images come in as 8-bit gray buffers.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "easyreg/camera_model.hpp"
+#include "easyreg/image.hpp"
+
+namespace easyreg {
+
+struct ChessboardSpec {
+    int cols = 9, rows = 6;  ///< inner corners
+    double square_mm = 25.0;
+};
+
+/// AHAT active brightness (uint16) to 8-bit for corner detection: a robust stretch between the
+/// 1st and 99th percentile of the valid pixels, so retro-reflective glints do not flatten the board.
+[[nodiscard]] GrayImage normalise_active_brightness(const std::vector<std::uint16_t>& ab, int width, int height,
+                                                    std::string name);
+
+struct IntrinsicsParams {
+    double eval_fraction = 0.3;   ///< held out for evaluation (0: calibrate on every image)
+    std::uint64_t seed = 1;       ///< which images are held out
+    bool fix_aspect_ratio = false;///< fx = fy (OpenCV's CALIB_FIX_ASPECT_RATIO)
+    int min_calibration_images = 3;
+};
+
+struct ImageCalibration {
+    std::string name;
+    bool found = false;           ///< the whole board was detected
+    std::string rejected_reason;  ///< why not, when not
+    bool held_out = false;        ///< in the evaluation split
+    double rmse_px = 0.0;         ///< reprojection RMSE of its corners
+    std::vector<Eigen::Vector2d> corners;  ///< pixels, OpenCV order
+};
+
+struct IntrinsicsResult {
+    PinholeIntrinsics camera;
+    double opencv_rms_px = 0.0;   ///< calibrateCamera's own RMS over the calibration corners
+    double calibration_mean_px = 0.0, calibration_sd_px = 0.0;  ///< per-image RMSE, calibration split
+    double evaluation_mean_px = 0.0, evaluation_sd_px = 0.0;    ///< per-image RMSE, held-out split
+    int calibration_images = 0, evaluation_images = 0;
+    std::vector<ImageCalibration> images;  ///< every input, in input order
+};
+
+/// `progress(done, total)` is called after each image's detection. Throws std::invalid_argument
+/// when the board is found in fewer than `min_calibration_images` calibration images, or the
+/// images differ in size.
+[[nodiscard]] IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, const ChessboardSpec& board,
+                                                    const IntrinsicsParams& params = {},
+                                                    const std::function<void(int, int)>& progress = {});
+
+}  // namespace easyreg

@@ -1,0 +1,146 @@
+#include "easyreg/calibration/intrinsics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+
+namespace easyreg {
+namespace {
+
+std::vector<cv::Point3f> board_points(const ChessboardSpec& b) {
+    std::vector<cv::Point3f> pts;
+    for (int r = 0; r < b.rows; ++r)
+        for (int c = 0; c < b.cols; ++c)
+            pts.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm), 0.0f);
+    return pts;
+}
+
+double reprojection_rmse(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+                         const cv::Mat& K, const cv::Mat& dist, const cv::Mat& rvec, const cv::Mat& tvec) {
+    std::vector<cv::Point2f> proj;
+    cv::projectPoints(obj, rvec, tvec, K, dist, proj);
+    double ss = 0.0;
+    for (std::size_t i = 0; i < img.size(); ++i) {
+        const cv::Point2f d = proj[i] - img[i];
+        ss += d.x * d.x + d.y * d.y;
+    }
+    return std::sqrt(ss / static_cast<double>(img.size()));
+}
+
+void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
+    mean = sd = 0.0;
+    if (v.empty()) return;
+    mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+    double ss = 0.0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    sd = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+}
+
+}  // namespace
+
+GrayImage normalise_active_brightness(const std::vector<std::uint16_t>& ab, int w, int h, std::string name) {
+    GrayImage g{std::move(name), w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h, 0)};
+    std::vector<std::uint16_t> valid;
+    for (auto v : ab)
+        if (v > 0) valid.push_back(v);
+    if (valid.empty()) return g;
+    auto pct = [&](double q) {
+        const auto k = static_cast<std::size_t>(q * static_cast<double>(valid.size() - 1));
+        std::nth_element(valid.begin(), valid.begin() + k, valid.end());
+        return static_cast<double>(valid[k]);
+    };
+    const double lo = pct(0.01), hi = std::max(pct(0.99), lo + 1.0);
+    for (std::size_t i = 0; i < ab.size() && i < g.pixels.size(); ++i)
+        g.pixels[i] = static_cast<std::uint8_t>(std::clamp((ab[i] - lo) / (hi - lo) * 255.0, 0.0, 255.0));
+    return g;
+}
+
+IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, const ChessboardSpec& board,
+                                      const IntrinsicsParams& p, const std::function<void(int, int)>& progress) {
+    if (board.cols < 2 || board.rows < 2 || !(board.square_mm > 0))
+        throw std::invalid_argument("board: need at least 2x2 inner corners and a positive square size");
+    if (!(p.eval_fraction >= 0.0 && p.eval_fraction < 1.0)) throw std::invalid_argument("eval fraction must be in [0, 1)");
+    IntrinsicsResult res;
+    const std::vector<cv::Point3f> obj = board_points(board);
+    std::vector<std::vector<cv::Point2f>> corners(images.size());
+    cv::Size size;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+        const GrayImage& im = images[i];
+        ImageCalibration ic;
+        ic.name = im.name;
+        if (size.area() == 0) size = cv::Size(im.width, im.height);
+        if (cv::Size(im.width, im.height) != size) {
+            ic.rejected_reason = "size " + std::to_string(im.width) + "x" + std::to_string(im.height) +
+                                 " differs from the first image's";
+        } else {
+            const cv::Mat m(im.height, im.width, CV_8UC1, const_cast<std::uint8_t*>(im.pixels.data()));
+            std::vector<cv::Point2f> c;
+            if (cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), c,
+                                          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+                cv::cornerSubPix(m, c, cv::Size(11, 11), cv::Size(-1, -1),
+                                 cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+                ic.found = true;
+                corners[i] = c;
+                for (const auto& q : c) ic.corners.emplace_back(q.x, q.y);
+            } else {
+                ic.rejected_reason = "the " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
+                                     " board was not found";
+            }
+        }
+        res.images.push_back(std::move(ic));
+        if (progress) progress(static_cast<int>(i + 1), static_cast<int>(images.size()));
+    }
+    // Held-out split among the images with a board, reproducible for a seed.
+    std::vector<std::size_t> found;
+    for (std::size_t i = 0; i < images.size(); ++i)
+        if (res.images[i].found) found.push_back(i);
+    std::vector<std::size_t> order = found;
+    std::mt19937_64 rng(p.seed);
+    std::shuffle(order.begin(), order.end(), rng);
+    const auto n_eval = static_cast<std::size_t>(std::floor(p.eval_fraction * static_cast<double>(order.size())));
+    for (std::size_t k = 0; k < n_eval; ++k) res.images[order[k]].held_out = true;
+    std::vector<std::vector<cv::Point3f>> obj_cal;
+    std::vector<std::vector<cv::Point2f>> img_cal;
+    std::vector<std::size_t> cal_idx;
+    for (std::size_t i : found)
+        if (!res.images[i].held_out) obj_cal.push_back(obj), img_cal.push_back(corners[i]), cal_idx.push_back(i);
+    if (static_cast<int>(img_cal.size()) < p.min_calibration_images)
+        throw std::invalid_argument("the board was found in " + std::to_string(found.size()) + " of " +
+                                    std::to_string(images.size()) + " images, " + std::to_string(img_cal.size()) +
+                                    " for calibration; need at least " + std::to_string(p.min_calibration_images));
+    cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const int flags = p.fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0;
+    res.opencv_rms_px = cv::calibrateCamera(obj_cal, img_cal, size, K, dist, rvecs, tvecs, flags);
+    std::vector<double> cal_err, eval_err;
+    for (std::size_t k = 0; k < cal_idx.size(); ++k) {
+        auto& ic = res.images[cal_idx[k]];
+        ic.rmse_px = reprojection_rmse(obj, corners[cal_idx[k]], K, dist, rvecs[k], tvecs[k]);
+        cal_err.push_back(ic.rmse_px);
+    }
+    for (std::size_t i : found) {
+        auto& ic = res.images[i];
+        if (!ic.held_out) continue;
+        // Held out: the board's pose from these intrinsics, then the error of its corners.
+        cv::Mat rvec, tvec;
+        cv::solvePnP(obj, corners[i], K, dist, rvec, tvec);
+        ic.rmse_px = reprojection_rmse(obj, corners[i], K, dist, rvec, tvec);
+        eval_err.push_back(ic.rmse_px);
+    }
+    mean_sd(cal_err, res.calibration_mean_px, res.calibration_sd_px);
+    mean_sd(eval_err, res.evaluation_mean_px, res.evaluation_sd_px);
+    res.calibration_images = static_cast<int>(cal_err.size());
+    res.evaluation_images = static_cast<int>(eval_err.size());
+    PinholeIntrinsics& c = res.camera;
+    c.width = size.width;
+    c.height = size.height;
+    c.fx = K.at<double>(0, 0), c.fy = K.at<double>(1, 1), c.cx = K.at<double>(0, 2), c.cy = K.at<double>(1, 2);
+    for (int k = 0; k < 5 && k < static_cast<int>(dist.total()); ++k) c.distortion[k] = dist.at<double>(k);
+    return res;
+}
+
+}  // namespace easyreg

@@ -1,0 +1,74 @@
+#include "easyreg/image_io.hpp"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "easyreg/errors.hpp"
+#include "easyreg/file_util.hpp"
+
+namespace easyreg {
+
+GrayImage read_gray_image(const std::filesystem::path& path) {
+    const cv::Mat m = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    if (m.empty()) throw InputError(path.string() + ": not a readable image");
+    GrayImage g{path.filename().string(), m.cols, m.rows, {}};
+    g.pixels.assign(m.datastart, m.dataend);
+    return g;
+}
+
+void save_corner_coverage_png(const std::filesystem::path& path, int width, int height,
+                              const std::vector<std::vector<Eigen::Vector2d>>& corners) {
+    cv::Mat img(height, width, CV_8UC3, cv::Scalar(30, 30, 30));
+    for (std::size_t k = 0; k < corners.size(); ++k) {
+        cv::Mat hue(1, 1, CV_8UC3, cv::Scalar(static_cast<int>(k * 37 % 180), 200, 255));
+        cv::cvtColor(hue, hue, cv::COLOR_HSV2BGR);
+        const cv::Vec3b c = hue.at<cv::Vec3b>(0, 0);
+        for (const auto& p : corners[k])
+            cv::circle(img, cv::Point(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))), 3,
+                       cv::Scalar(c[0], c[1], c[2]), cv::FILLED);
+    }
+    cv::rectangle(img, cv::Point(0, 0), cv::Point(width - 1, height - 1), cv::Scalar(200, 200, 200));
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", img, png)) throw OutputError(path.string() + ": PNG encoding failed");
+    write_file_atomically(path, [&](std::ostream& os) { os.write(reinterpret_cast<const char*>(png.data()), png.size()); });
+}
+
+void save_camera_yaml(const std::filesystem::path& path, const PinholeIntrinsics& c,
+                      const std::vector<std::pair<std::string, double>>& extras) {
+    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    fs << "image_width" << c.width << "image_height" << c.height << "camera_model" << "pinhole";
+    const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+    cv::Mat d(5, 1, CV_64F);
+    for (int k = 0; k < 5; ++k) d.at<double>(k) = c.distortion[k];
+    fs << "camera_matrix" << K << "distortion_coefficients" << d;
+    for (const auto& [k, v] : extras) fs << k << v;
+    const std::string text = fs.releaseAndGetString();
+    write_file_atomically(path, [&](std::ostream& os) { os << text; });
+}
+
+PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
+    cv::FileStorage fs;
+    try {
+        if (!fs.open(path.string(), cv::FileStorage::READ)) throw InputError(path.string() + ": cannot open camera YAML");
+    } catch (const cv::Exception& e) {
+        throw InputError(path.string() + ": not OpenCV YAML (" + e.msg + ")");
+    }
+    cv::Mat K, d;
+    fs["camera_matrix"] >> K;
+    fs["distortion_coefficients"] >> d;
+    PinholeIntrinsics c;
+    fs["image_width"] >> c.width;
+    fs["image_height"] >> c.height;
+    if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
+        throw InputError(path.string() + ": needs image_width, image_height and a 3x3 camera_matrix");
+    K.convertTo(K, CV_64F);
+    c.fx = K.at<double>(0, 0), c.fy = K.at<double>(1, 1), c.cx = K.at<double>(0, 2), c.cy = K.at<double>(1, 2);
+    if (!d.empty()) {
+        d.convertTo(d, CV_64F);
+        for (int k = 0; k < 5 && k < static_cast<int>(d.total()); ++k) c.distortion[k] = d.at<double>(k);
+    }
+    return c;
+}
+
+}  // namespace easyreg

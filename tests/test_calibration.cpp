@@ -1,0 +1,104 @@
+// Checkerboard intrinsics on real photographs no one here made: OpenCV's stereo sample set
+// (Debian's opencv-doc), 9x6 inner corners.
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
+
+#include "easyreg/calibration/intrinsics.hpp"
+#include "easyreg/image_io.hpp"
+#include "test_support.hpp"
+
+namespace easyreg {
+namespace {
+
+const std::filesystem::path kSamples = "/usr/share/doc/opencv-doc/examples/data";
+
+std::vector<GrayImage> left_images() {
+    std::vector<GrayImage> out;
+    if (!std::filesystem::exists(kSamples / "left01.jpg")) {
+        ADD_FAILURE() << "OpenCV's sample images missing: apt-get install opencv-doc (scripts/install-deps.sh)";
+        return out;
+    }
+    for (int i = 1; i <= 14; ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "left%02d.jpg", i);
+        if (std::filesystem::exists(kSamples / name)) out.push_back(read_gray_image(kSamples / name));
+    }
+    return out;
+}
+
+TEST(Intrinsics, MatchesOpenCvOnItsStereoSampleSet) {
+    const auto images = left_images();
+    ASSERT_EQ(images.size(), 13u);  // the package ships left01-09 and left11-14
+    IntrinsicsParams p;
+    p.eval_fraction = 0.0;
+    p.fix_aspect_ratio = true;  // as OpenCV's published result for this set (flags: 2)
+    const IntrinsicsResult r = calibrate_intrinsics(images, {9, 6, 25.0}, p);
+    ASSERT_EQ(r.calibration_images, 13);
+    // cv::calibrateCamera directly on the same corners gives the same camera.
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> img;
+    for (const auto& im : r.images) {
+        std::vector<cv::Point3f> o;
+        for (int y = 0; y < 6; ++y)
+            for (int x = 0; x < 9; ++x) o.emplace_back(x * 25.0f, y * 25.0f, 0.0f);
+        std::vector<cv::Point2f> c;
+        for (const auto& q : im.corners) c.emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()));
+        obj.push_back(o);
+        img.push_back(c);
+    }
+    cv::Mat K = cv::Mat::eye(3, 3, CV_64F), d;
+    std::vector<cv::Mat> rv, tv;
+    const double rms = cv::calibrateCamera(obj, img, cv::Size(640, 480), K, d, rv, tv, cv::CALIB_FIX_ASPECT_RATIO);
+    EXPECT_NEAR(r.opencv_rms_px, rms, 0.01);
+    EXPECT_NEAR(r.camera.fx, K.at<double>(0, 0), 0.01);
+    EXPECT_NEAR(r.camera.cx, K.at<double>(0, 2), 0.01);
+    // OpenCV's published result for this set (left_intrinsics.yml): fx = fy = 535.92,
+    // cx = 342.28, cy = 235.57, RMS 0.393 px.
+    EXPECT_NEAR(r.camera.fx, 535.92, 0.01 * 535.92);
+    EXPECT_NEAR(r.camera.fy, r.camera.fx, 1e-9);
+    EXPECT_NEAR(r.camera.cx, 342.28, 3.0);
+    EXPECT_NEAR(r.camera.cy, 235.57, 3.0);
+    EXPECT_NEAR(r.opencv_rms_px, 0.393, 0.05);
+    std::cout << "ours: fx " << r.camera.fx << " cx " << r.camera.cx << " cy " << r.camera.cy << " rms "
+              << r.opencv_rms_px << "; per image " << r.calibration_mean_px << " ± " << r.calibration_sd_px << " px\n";
+}
+
+TEST(Intrinsics, HeldOutImagesAreEvaluatedAndBadOnesRejectedWithAReason) {
+    auto images = left_images();
+    GrayImage blank{"blank.png", 640, 480, std::vector<std::uint8_t>(640 * 480, 128)};
+    images.push_back(blank);
+    IntrinsicsParams p;  // 30 % held out
+    const IntrinsicsResult r = calibrate_intrinsics(images, {9, 6, 25.0}, p);
+    EXPECT_EQ(r.evaluation_images, 3);  // floor(0.3 × 13)
+    EXPECT_EQ(r.calibration_images, 10);
+    EXPECT_GT(r.evaluation_mean_px, 0.05);
+    EXPECT_LT(r.evaluation_mean_px, 1.5);
+    EXPECT_FALSE(r.images.back().found);
+    EXPECT_NE(r.images.back().rejected_reason.find("not found"), std::string::npos);
+    // A board that is not there at all is an error that says so.
+    try {
+        (void)calibrate_intrinsics({blank, blank, blank, blank}, {9, 6, 25.0}, p);
+        FAIL();
+    } catch (const std::invalid_argument& e) {
+        EXPECT_NE(std::string(e.what()).find("found in 0 of 4"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Intrinsics, YamlRoundTripsIntoACameraModel) {
+    test::TempDir dir;
+    PinholeIntrinsics c;
+    c.width = 640, c.height = 480, c.fx = 535.9, c.fy = 536.1, c.cx = 342.3, c.cy = 235.6;
+    c.distortion = {-0.27, -0.04, 0.0018, -0.0003, 0.24};
+    save_camera_yaml(dir / "cam.yaml", c, {{"rms", 0.39}});
+    const PinholeIntrinsics b = read_camera_yaml(dir / "cam.yaml");
+    EXPECT_EQ(b.width, 640);
+    EXPECT_DOUBLE_EQ(b.fy, 536.1);
+    EXPECT_DOUBLE_EQ(b.distortion[4], 0.24);
+    // OpenCV's own sample output reads too.
+    const PinholeIntrinsics s = read_camera_yaml(kSamples / "left_intrinsics.yml");
+    EXPECT_NEAR(s.fx, 535.9157, 1e-3);
+}
+
+}  // namespace
+}  // namespace easyreg
