@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli_common.hpp"
+#include "easyreg/calibration/extrinsics.hpp"
 #include "easyreg/calibration/intrinsics.hpp"
 #include "easyreg/camera_fov.hpp"
 #include "easyreg/camera_io.hpp"
@@ -197,8 +198,13 @@ int run_intrinsics(const IntrinsicsArgs& a) {
               << " " << c.distortion[2] << " " << c.distortion[3] << " " << c.distortion[4] << "\n"
               << std::setprecision(3) << "reprojection RMSE per image: calibration " << r.calibration_mean_px << " ± "
               << r.calibration_sd_px << " px (" << r.calibration_images << " images, OpenCV RMS " << r.opencv_rms_px
-              << "), held out " << r.evaluation_mean_px << " ± " << r.evaluation_sd_px << " px (" << r.evaluation_images
-              << " images)\n";
+              << ")";
+    if (r.evaluation_images > 0)
+        std::cout << ", held out " << r.evaluation_mean_px << " ± " << r.evaluation_sd_px << " px (" << r.evaluation_images
+                  << " images)";
+    else
+        std::cout << ", none held out";
+    std::cout << "\n";
     nlohmann::json rep = {{"camera", {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width},
                                       {"height", c.height}, {"distortion", c.distortion}}},
                           {"opencv_rms_px", r.opencv_rms_px},
@@ -222,6 +228,57 @@ int run_intrinsics(const IntrinsicsArgs& a) {
     save_corner_coverage_png(coverage, c.width, c.height, all_corners);
     std::cout << "wrote " << a.output << " and " << coverage << "\n";
     if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << rep.dump(2) << "\n"; });
+    return kOk;
+}
+
+struct ExtrinsicsArgs {
+    std::string rgb, ahat, board, output;
+    double square_mm = 0.0;
+    std::vector<std::string> pairs;
+};
+
+nlohmann::json pose_json(const Pose& T) {
+    nlohmann::json m = nlohmann::json::array();
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) m.push_back(T.matrix()(i, j));
+    return m;
+}
+
+int run_extrinsics(const ExtrinsicsArgs& a) {
+    const ChessboardSpec board = parse_board(a.board, a.square_mm);
+    const PinholeIntrinsics rgb = read_camera_yaml(a.rgb), ahat = read_camera_yaml(a.ahat);
+    std::vector<StereoView> views;
+    for (const auto& pr : a.pairs) {
+        const auto comma = pr.find(',');
+        if (comma == std::string::npos) throw UsageError("--pairs '" + pr + "': expected RGB_IMAGE,AHAT_IMAGE");
+        const GrayImage im_rgb = read_gray_image(pr.substr(0, comma)), im_ahat = read_gray_image(pr.substr(comma + 1));
+        if (im_rgb.width != rgb.width || im_rgb.height != rgb.height || im_ahat.width != ahat.width ||
+            im_ahat.height != ahat.height)
+            throw InputError(pr + ": image sizes do not match the camera files");
+        const auto c_rgb = detect_chessboard(im_rgb, board), c_ahat = detect_chessboard(im_ahat, board);
+        if (!c_rgb || !c_ahat) {
+            std::cout << "rejected " << pr << ": the board was not found in the " << (!c_rgb ? "RGB" : "AHAT") << " image\n";
+            continue;
+        }
+        views.push_back({*c_rgb, *c_ahat});
+    }
+    ExtrinsicsResult r;
+    try {
+        r = calibrate_extrinsics(rgb, ahat, board, views);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(std::string(e.what()) + " (" + std::to_string(views.size()) + " usable pairs)");
+    }
+    const Pose& T = r.T_ahat_rgb;
+    std::cout << std::fixed << std::setprecision(3) << views.size() << " pairs; T_ahat_rgb: " << T.translation().norm()
+              << " mm (" << T.translation().x() << ", " << T.translation().y() << ", " << T.translation().z() << "), "
+              << rotation_angle_deg(T.linear()) << " deg\n"
+              << "RGB corners in the AHAT image: " << r.rmse_rgb_in_ahat_px_svd << " px (SVD), "
+              << r.rmse_rgb_in_ahat_px << " px after the joint refinement (both images: " << r.rmse_joint_px << " px)\n";
+    const nlohmann::json j = {{"T_ahat_rgb", pose_json(T)}, {"T_ahat_rgb_svd", pose_json(r.T_ahat_rgb_svd)},
+                              {"rmse_rgb_in_ahat_px", r.rmse_rgb_in_ahat_px},
+                              {"rmse_rgb_in_ahat_px_svd", r.rmse_rgb_in_ahat_px_svd},
+                              {"rmse_joint_px", r.rmse_joint_px}, {"views", r.views}};
+    write_file_atomically(a.output, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
     return kOk;
 }
 
@@ -256,6 +313,16 @@ void register_calibrate(CLI::App& app) {
     in->add_option("--json", ia->json, "per-image report as JSON");
     in->add_option("-o,--output", ia->output, "camera file (OpenCV YAML)")->required();
     in->callback([ia] { run_guarded("calibrate intrinsics", [&] { return run_intrinsics(*ia); }); });
+
+    auto ea = std::make_shared<ExtrinsicsArgs>();
+    auto* ex = cal->add_subcommand("extrinsics", "RGB-AHAT extrinsics from chessboard views seen by both cameras");
+    ex->add_option("--rgb", ea->rgb, "RGB camera (YAML from calibrate intrinsics)")->required()->check(CLI::ExistingFile);
+    ex->add_option("--ahat", ea->ahat, "AHAT camera (YAML from calibrate intrinsics)")->required()->check(CLI::ExistingFile);
+    ex->add_option("--pairs", ea->pairs, "RGB_IMAGE,AHAT_IMAGE of the same board pose, one per pose")->required();
+    ex->add_option("--board", ea->board, "inner corners COLSxROWS, e.g. 9x6")->required();
+    ex->add_option("--square-mm", ea->square_mm, "chessboard square size in mm")->required()->check(CLI::PositiveNumber);
+    ex->add_option("-o,--output", ea->output, "T_ahat_rgb (JSON)")->required();
+    ex->callback([ea] { run_guarded("calibrate extrinsics", [&] { return run_extrinsics(*ea); }); });
 
     auto dc = std::make_shared<DepthCorrectionArgs>();
     auto* d = cal->add_subcommand("depth-correction",

@@ -80,8 +80,8 @@ else()
   message(STATUS "Open3D not found: benchmarks run without the Open3D baselines (apt-get install libopen3d-dev)")
 endif()
 
-# Calibration: checkerboard intrinsics (OpenCV inside the .cpp files only).
-add_library(easyreg_calibration STATIC calibration/intrinsics.cpp)
-target_link_libraries(easyreg_calibration PUBLIC easyreg_core PRIVATE opencv_core opencv_imgproc opencv_calib3d)
+# Calibration: checkerboard intrinsics and RGB-AHAT extrinsics (OpenCV, Ceres inside the .cpp files only).
+add_library(easyreg_calibration STATIC calibration/extrinsics.cpp calibration/intrinsics.cpp)
+target_link_libraries(easyreg_calibration PUBLIC easyreg_core PRIVATE opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
 target_include_directories(easyreg_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(easyreg_calibration PRIVATE ${EASYREG_WARNINGS})

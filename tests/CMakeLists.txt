@@ -16,7 +16,7 @@ add_executable(easyreg_tests
   test_simulator.cpp
   test_tls_solver.cpp)
 target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration
-  opencv_core opencv_calib3d
+  opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
   EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"

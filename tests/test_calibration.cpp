@@ -4,6 +4,7 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "easyreg/calibration/extrinsics.hpp"
 #include "easyreg/calibration/intrinsics.hpp"
 #include "easyreg/image_io.hpp"
 #include "test_support.hpp"
@@ -13,7 +14,7 @@ namespace {
 
 const std::filesystem::path kSamples = "/usr/share/doc/opencv-doc/examples/data";
 
-std::vector<GrayImage> left_images() {
+std::vector<GrayImage> sample_images(const char* side) {
     std::vector<GrayImage> out;
     if (!std::filesystem::exists(kSamples / "left01.jpg")) {
         ADD_FAILURE() << "OpenCV's sample images missing: apt-get install opencv-doc (scripts/install-deps.sh)";
@@ -21,11 +22,12 @@ std::vector<GrayImage> left_images() {
     }
     for (int i = 1; i <= 14; ++i) {
         char name[32];
-        std::snprintf(name, sizeof name, "left%02d.jpg", i);
+        std::snprintf(name, sizeof name, "%s%02d.jpg", side, i);
         if (std::filesystem::exists(kSamples / name)) out.push_back(read_gray_image(kSamples / name));
     }
     return out;
 }
+std::vector<GrayImage> left_images() { return sample_images("left"); }
 
 TEST(Intrinsics, MatchesOpenCvOnItsStereoSampleSet) {
     const auto images = left_images();
@@ -83,6 +85,51 @@ TEST(Intrinsics, HeldOutImagesAreEvaluatedAndBadOnesRejectedWithAReason) {
     } catch (const std::invalid_argument& e) {
         EXPECT_NE(std::string(e.what()).find("found in 0 of 4"), std::string::npos) << e.what();
     }
+}
+
+TEST(Extrinsics, AgreesWithStereoCalibrateOnTheSamplePairs) {
+    // The left camera plays RGB, the right one AHAT: T_ahat_rgb is the stereo pair's R, T.
+    const auto left = sample_images("left"), right = sample_images("right");
+    ASSERT_EQ(left.size(), right.size());
+    const ChessboardSpec board{9, 6, 25.0};
+    IntrinsicsParams p;
+    p.eval_fraction = 0.0;
+    const PinholeIntrinsics kl = calibrate_intrinsics(left, board, p).camera;
+    const PinholeIntrinsics kr = calibrate_intrinsics(right, board, p).camera;
+    std::vector<StereoView> views;
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> il, ir;
+    for (std::size_t i = 0; i < left.size(); ++i) {
+        const auto a = detect_chessboard(left[i], board), b = detect_chessboard(right[i], board);
+        if (!a || !b) continue;
+        views.push_back({*a, *b});
+        std::vector<cv::Point3f> o;
+        for (const auto& X : chessboard_points(board)) o.emplace_back(X.x(), X.y(), X.z());
+        obj.push_back(o);
+        std::vector<cv::Point2f> pa, pb;
+        for (const auto& q : *a) pa.emplace_back(q.x(), q.y());
+        for (const auto& q : *b) pb.emplace_back(q.x(), q.y());
+        il.push_back(pa);
+        ir.push_back(pb);
+    }
+    ASSERT_GE(views.size(), 10u);
+    const ExtrinsicsResult r = calibrate_extrinsics(kl, kr, board, views);
+    auto K = [](const PinholeIntrinsics& c) -> cv::Mat { return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1); };
+    auto D = [](const PinholeIntrinsics& c) -> cv::Mat { return cv::Mat(std::vector<double>(c.distortion.begin(), c.distortion.end()), true); };
+    cv::Mat Kl = K(kl), Dl = D(kl), Kr = K(kr), Dr = D(kr), R, T, E, F;
+    cv::stereoCalibrate(obj, il, ir, Kl, Dl, Kr, Dr, cv::Size(640, 480), R, T, E, F, cv::CALIB_FIX_INTRINSIC);
+    Eigen::Matrix3d Rcv;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) Rcv(i, j) = R.at<double>(i, j);
+    const Vec3 Tcv(T.at<double>(0), T.at<double>(1), T.at<double>(2));
+    const double rot = rotation_angle_deg(r.T_ahat_rgb.linear() * Rcv.transpose());
+    const double trans = (r.T_ahat_rgb.translation() - Tcv).norm() / Tcv.norm();
+    EXPECT_LT(rot, 0.5);
+    EXPECT_LT(trans, 0.01);
+    EXPECT_LT(r.rmse_rgb_in_ahat_px, r.rmse_rgb_in_ahat_px_svd + 1e-9);  // the refinement helps
+    std::cout << views.size() << " pairs; baseline " << Tcv.norm() << " mm; ours vs stereoCalibrate " << rot << " deg, "
+              << 100 * trans << " % of the baseline; RGB corners in the AHAT image " << r.rmse_rgb_in_ahat_px_svd
+              << " px (SVD) -> " << r.rmse_rgb_in_ahat_px << " px (joint)\n";
 }
 
 TEST(Intrinsics, YamlRoundTripsIntoACameraModel) {

@@ -226,6 +226,26 @@ TEST(Cli, CalibrateIntrinsicsOnOpenCvsPhotographs) {
     const auto fov = run("calibrate fov " + q(dir / "cam.yaml"));
     EXPECT_EQ(fov.code, 0) << fov.out;
     EXPECT_NE(fov.out.find("pinhole"), std::string::npos) << fov.out;
+    // Extrinsics between the left and right cameras of the same sample set.
+    std::string rights, pairs;
+    for (int i = 1; i <= 14; ++i) {
+        char l[32], r2[32];
+        std::snprintf(l, sizeof l, "left%02d.jpg", i);
+        std::snprintf(r2, sizeof r2, "right%02d.jpg", i);
+        if (!std::filesystem::exists(data / l)) continue;
+        rights += " " + q(data / r2);
+        pairs += " " + q((data / l).string() + "," + (data / r2).string());
+    }
+    ASSERT_EQ(run("calibrate intrinsics --images" + rights + " --board 9x6 --square-mm 25 -o " + q(dir / "right.yaml")).code, 0);
+    const auto ex = run("calibrate extrinsics --rgb " + q(dir / "cam.yaml") + " --ahat " + q(dir / "right.yaml") +
+                        " --board 9x6 --square-mm 25 --pairs" + pairs + " -o " + q(dir / "T.json"));
+    ASSERT_EQ(ex.code, 0) << ex.out;
+    std::ifstream tin(dir / "T.json");
+    const auto t = nlohmann::json::parse(tin);
+    EXPECT_NEAR(t.at("T_ahat_rgb").at(3).get<double>(), -83.6, 2.0);  // the sample rig's baseline along x
+    EXPECT_LT(t.at("rmse_rgb_in_ahat_px").get<double>(), 1.0);
+    EXPECT_EQ(run("calibrate extrinsics --rgb " + q(dir / "cam.yaml") + " --ahat " + q(dir / "right.yaml") +
+                  " --board 9x6 --square-mm 25 --pairs nocomma.jpg -o " + q(dir / "T2.json")).code, 2);
     EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9-6 --square-mm 25 -o x.yaml").code, 2);
     EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9x6 --square-mm 25 --camera-model fisheye -o x.yaml").code, 2);
     const auto none = run("calibrate intrinsics --images " + q(data / "left01.jpg") + " --board 7x7 --square-mm 25 -o " +

@@ -13,9 +13,8 @@ namespace {
 
 std::vector<cv::Point3f> board_points(const ChessboardSpec& b) {
     std::vector<cv::Point3f> pts;
-    for (int r = 0; r < b.rows; ++r)
-        for (int c = 0; c < b.cols; ++c)
-            pts.emplace_back(static_cast<float>(c * b.square_mm), static_cast<float>(r * b.square_mm), 0.0f);
+    for (const Vec3& p : chessboard_points(b))
+        pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
     return pts;
 }
 
@@ -41,6 +40,28 @@ void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
 }
 
 }  // namespace
+
+std::optional<std::vector<Eigen::Vector2d>> detect_chessboard(const GrayImage& im, const ChessboardSpec& board) {
+    if (im.width <= 0 || im.height <= 0 || im.pixels.size() != static_cast<std::size_t>(im.width) * im.height)
+        return std::nullopt;
+    const cv::Mat m(im.height, im.width, CV_8UC1, const_cast<std::uint8_t*>(im.pixels.data()));
+    std::vector<cv::Point2f> c;
+    if (!cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), c,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+        return std::nullopt;
+    cv::cornerSubPix(m, c, cv::Size(11, 11), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+    std::vector<Eigen::Vector2d> out;
+    for (const auto& q : c) out.emplace_back(q.x, q.y);
+    return out;
+}
+
+std::vector<Vec3> chessboard_points(const ChessboardSpec& b) {
+    std::vector<Vec3> pts;
+    for (int r = 0; r < b.rows; ++r)
+        for (int c = 0; c < b.cols; ++c) pts.emplace_back(c * b.square_mm, r * b.square_mm, 0.0);
+    return pts;
+}
 
 GrayImage normalise_active_brightness(const std::vector<std::uint16_t>& ab, int w, int h, std::string name) {
     GrayImage g{std::move(name), w, h, std::vector<std::uint8_t>(static_cast<std::size_t>(w) * h, 0)};
@@ -77,15 +98,10 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, cons
             ic.rejected_reason = "size " + std::to_string(im.width) + "x" + std::to_string(im.height) +
                                  " differs from the first image's";
         } else {
-            const cv::Mat m(im.height, im.width, CV_8UC1, const_cast<std::uint8_t*>(im.pixels.data()));
-            std::vector<cv::Point2f> c;
-            if (cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), c,
-                                          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-                cv::cornerSubPix(m, c, cv::Size(11, 11), cv::Size(-1, -1),
-                                 cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
+            if (auto c = detect_chessboard(im, board)) {
                 ic.found = true;
-                corners[i] = c;
-                for (const auto& q : c) ic.corners.emplace_back(q.x, q.y);
+                ic.corners = *c;
+                for (const auto& q : *c) corners[i].emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()));
             } else {
                 ic.rejected_reason = "the " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
                                      " board was not found";

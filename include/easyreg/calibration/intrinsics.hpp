@@ -5,6 +5,7 @@
 // and 0.162 ± 0.040 px). OpenCV stays inside the .cpp; images come in as 8-bit gray buffers.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,14 @@ struct ChessboardSpec {
 /// 1st and 99th percentile of the valid pixels, so retro-reflective glints do not flatten the board.
 [[nodiscard]] GrayImage normalise_active_brightness(const std::vector<std::uint16_t>& ab, int width, int height,
                                                     std::string name);
+
+/// The board's inner corners in OpenCV's order (row by row), sub-pixel refined; nullopt when
+/// the whole board is not found.
+[[nodiscard]] std::optional<std::vector<Eigen::Vector2d>> detect_chessboard(const GrayImage& image,
+                                                                             const ChessboardSpec& board);
+
+/// The board's corner positions in its own frame (mm, z = 0), in detection order.
+[[nodiscard]] std::vector<Vec3> chessboard_points(const ChessboardSpec& board);
 
 struct IntrinsicsParams {
     double eval_fraction = 0.3;   ///< held out for evaluation (0: calibrate on every image)
