@@ -2,6 +2,7 @@
 // `serve` and `replay` accept (docs/calibration.md).
 #include <algorithm>
 #include <iomanip>
+#include <optional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -60,22 +61,49 @@ Region parse_region(const std::string& text) {
     return SphereRegion{Vec3(x, y, z), r};
 }
 
-/// The measured surface: the first `frames` frames of the recording, as camera-frame points.
+Vec3 region_centre(const Region& r, const PointCloud& measured) {
+    if (const auto* s = std::get_if<SphereRegion>(&r)) return s->center_mm;
+    if (const auto* b = std::get_if<BoxRegion>(&r)) return b->T_frame_box.translation();
+    return bounding_box(measured.points).center();
+}
+
+/// The measured surface: per pixel, the median valid depth over the first `frames` frames (a
+/// still headset), un-projected through the recording's camera. One point per pixel, so a
+/// local plane through neighbours spans the surface, not one pixel's repeated readings.
 PointCloud measured_cloud(const std::string& path, int frames, int stride) {
     RecordingReader reader(path);
-    FrameCloudParams fp;
-    fp.pixel_stride = stride;
-    PointCloud all;
+    std::optional<Frame> first;
+    std::vector<std::vector<std::uint16_t>> readings;
     int used = 0;
     while (used < frames) {
         const auto rec = reader.next();
         if (!rec) break;
-        const FrameCloud fc = frame_to_cloud(rec->frame, reader.camera(), fp);
-        all.points.insert(all.points.end(), fc.cloud.points.begin(), fc.cloud.points.end());
+        if (!first) {
+            first = rec->frame;
+            readings.resize(first->depth_mm.size());
+        }
+        if (rec->frame.depth_mm.size() != readings.size()) continue;
+        for (std::size_t i = 0; i < readings.size(); ++i) {
+            const std::uint16_t d = rec->frame.depth_mm[i];
+            if (d > 0 && d < 4090) readings[i].push_back(d);
+        }
         ++used;
     }
-    if (used == 0) throw InputError(path + ": no intact frames" + (reader.damage().any() ? " (" + reader.damage().describe() + ")" : ""));
-    return all;
+    if (!first)
+        throw InputError(path + ": no intact frames" + (reader.damage().any() ? " (" + reader.damage().describe() + ")" : ""));
+    Frame median = *first;
+    for (std::size_t i = 0; i < readings.size(); ++i) {
+        auto& r = readings[i];
+        if (2 * r.size() <= static_cast<std::size_t>(used)) {  // invalid in most frames
+            median.depth_mm[i] = 0;
+            continue;
+        }
+        std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+        median.depth_mm[i] = r[r.size() / 2];
+    }
+    FrameCloudParams fp;
+    fp.pixel_stride = stride;
+    return frame_to_cloud(median, reader.camera(), fp).cloud;
 }
 
 int run_depth_correction(const DepthCorrectionArgs& a) {
@@ -88,7 +116,8 @@ int run_depth_correction(const DepthCorrectionArgs& a) {
     try {
         fit = fit_depth_correction(measured, tool, region, p);
     } catch (const std::invalid_argument& e) {
-        throw InputError(a.tool_points + ": " + e.what());
+        throw InputError(std::string(e.what()) + " (--tool-points " + a.tool_points + ", --recording " + a.recording +
+                         (a.region.empty() ? "" : ", --region " + a.region) + ")");
     }
     // Outside the region: the error there, and what it would be if this region's correction
     // were applied there too (a region-specific correction need not carry over).
@@ -106,8 +135,8 @@ int run_depth_correction(const DepthCorrectionArgs& a) {
     const Pose& T = fit.correction.T_corrected_measured;
     std::cout << std::fixed << std::setprecision(2) << "tool points: " << fit.tool_points << " in the region ("
               << fit.paired << " paired), " << outside_tool.size() << " outside\n"
-              << "correction: " << T.translation().norm() << " mm, "
-              << rotation_angle_deg(T.linear()) << " deg\n"
+              << "correction: moves the region's centre " << (T * region_centre(region, measured) - region_centre(region, measured)).norm()
+              << " mm, turns " << rotation_angle_deg(T.linear()) << " deg\n"
               << "inside the region: median error " << fit.before.median_mm() << " -> " << fit.after.median_mm()
               << " mm (" << std::setprecision(0) << 100 * fit.reduction << " % less)\n";
     if (!out_before.distance_mm.empty())
@@ -189,7 +218,8 @@ int run_intrinsics(const IntrinsicsArgs& a) {
     try {
         r = calibrate_intrinsics(images, board, p, bar);
     } catch (const std::invalid_argument& e) {
-        throw InputError(e.what());
+        throw InputError(std::string(e.what()) + " (" + (a.recording.empty() ? "--images" : "--recording " + a.recording) +
+                         ", --board " + a.board + ")");
     }
     const auto& c = r.camera;
     std::cout << std::fixed << std::setprecision(3) << "fx " << c.fx << "  fy " << c.fy << "  cx " << c.cx << "  cy "
@@ -219,15 +249,24 @@ int run_intrinsics(const IntrinsicsArgs& a) {
                                  {"rmse_px", im.rmse_px}, {"rejected_reason", im.rejected_reason}});
         if (im.found) all_corners.push_back(im.corners);
     }
-    save_camera_yaml(a.output, c, {{"reprojection_rmse_calibration_px", r.calibration_mean_px},
-                                   {"reprojection_rmse_evaluation_px", r.evaluation_mean_px},
-                                   {"square_mm", board.square_mm}});
     const std::string coverage = a.coverage.empty()
                                      ? (std::filesystem::path(a.output).replace_extension("").string() + "_coverage.png")
                                      : a.coverage;
-    save_corner_coverage_png(coverage, c.width, c.height, all_corners);
+    // Three outputs, all or none: a later write that fails removes the earlier ones.
+    std::vector<std::string> written;
+    try {
+        save_camera_yaml(a.output, c, {{"reprojection_rmse_calibration_px", r.calibration_mean_px},
+                                       {"reprojection_rmse_evaluation_px", r.evaluation_mean_px},
+                                       {"square_mm", board.square_mm}});
+        written.push_back(a.output);
+        save_corner_coverage_png(coverage, c.width, c.height, all_corners);
+        written.push_back(coverage);
+        if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << rep.dump(2) << "\n"; });
+    } catch (...) {
+        for (const auto& f : written) std::filesystem::remove(f);
+        throw;
+    }
     std::cout << "wrote " << a.output << " and " << coverage << "\n";
-    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << rep.dump(2) << "\n"; });
     return kOk;
 }
 
@@ -266,7 +305,8 @@ int run_extrinsics(const ExtrinsicsArgs& a) {
     try {
         r = calibrate_extrinsics(rgb, ahat, board, views);
     } catch (const std::invalid_argument& e) {
-        throw InputError(std::string(e.what()) + " (" + std::to_string(views.size()) + " usable pairs)");
+        throw InputError(std::string(e.what()) + " (" + std::to_string(views.size()) + " usable of " +
+                         std::to_string(a.pairs.size()) + " --pairs, --board " + a.board + ")");
     }
     const Pose& T = r.T_ahat_rgb;
     std::cout << std::fixed << std::setprecision(3) << views.size() << " pairs; T_ahat_rgb: " << T.translation().norm()
@@ -290,7 +330,7 @@ void register_calibrate(CLI::App& app) {
 
     auto fov = std::make_shared<FovArgs>();
     auto* f = cal->add_subcommand("fov", "Horizontal x vertical field of view of a camera model");
-    f->add_option("camera", fov->camera, "camera file: unit-ray table (.npy), .json or .ecam")
+    f->add_option("camera", fov->camera, "camera file: unit-ray table (.npy), .json, .yaml (calibrate intrinsics) or .ecam")
         ->required()->check(CLI::ExistingFile);
     f->add_option("--json", fov->json, "also write the result as JSON");
     f->callback([fov] { run_guarded("calibrate fov", [&] { return run_fov(*fov); }); });

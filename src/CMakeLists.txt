@@ -6,6 +6,7 @@ add_library(easyreg_core STATIC
   core/camera_model.cpp
   core/frame_cloud.cpp
   core/geometry.cpp
+  core/image.cpp
   core/mesh.cpp
   core/plane.cpp
   core/model_prep.cpp

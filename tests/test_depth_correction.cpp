@@ -87,7 +87,11 @@ TEST(DepthCorrection, RecoversAPlaneOffsetAndTiltWithinTheRegion) {
 
 TEST(DepthCorrection, RefusesTooFewOrCollinearPoints) {
     const BiasCase& c = spine_with_bias();
-    EXPECT_THROW((void)fit_depth_correction(c.measured, {c.tool[0], c.tool[1]}, c.region), std::invalid_argument);
+    std::vector<Vec3> two;
+    for (const auto& L : c.tool)
+        if (two.size() < 2 && region_contains(c.region, L)) two.push_back(L);
+    ASSERT_EQ(two.size(), 2u);
+    EXPECT_THROW((void)fit_depth_correction(c.measured, two, c.region), std::invalid_argument);
     std::vector<Vec3> line;
     for (int i = 0; i < 10; ++i) line.push_back(c.measured.points[0] + Vec3(i * 0.01, 0, 0));
     EXPECT_THROW((void)fit_depth_correction(c.measured, line, {}), std::invalid_argument);

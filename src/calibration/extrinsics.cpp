@@ -152,13 +152,12 @@ ExtrinsicsResult calibrate_extrinsics(const PinholeIntrinsics& rgb, const Pinhol
     opt.function_tolerance = 1e-12;
     ceres::Solver::Summary summary;
     ceres::Solve(opt, &problem, &summary);
+    if (!summary.IsSolutionUsable())
+        throw std::invalid_argument("the joint refinement failed: " + summary.message);
     r.T_ahat_rgb = from_params(extr);
     r.rmse_joint_px = std::sqrt(2.0 * summary.final_cost / static_cast<double>(views.size() * obj.size() * 2));
-    // The RGB-placed corners in the AHAT image, now with the refined board poses.
-    for (std::size_t v = 0; v < views.size(); ++v) {
-        const Pose T = from_params(boards[v].data());
-        for (std::size_t k = 0; k < obj.size(); ++k) rgb_pts[v][k] = T * obj[k];
-    }
+    // Still the corners as the RGB camera alone places them (its own solvePnP poses), through
+    // the refined extrinsics: the paper's measure, comparable with the SVD answer's.
     r.rmse_rgb_in_ahat_px = rgb_in_ahat_rmse(ahat, r.T_ahat_rgb, rgb_pts, views);
     return r;
 }

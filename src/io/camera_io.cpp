@@ -214,7 +214,13 @@ std::unique_ptr<CameraModel> load_camera(const std::filesystem::path& path) {
     const std::string ext = lower_extension(path);
     if (ext == ".npy") return load_unit_ray_table_npy(path);
     if (ext == ".json") return camera_from_json(path);
-    if (ext == ".yaml" || ext == ".yml") return std::make_unique<PinholeCamera>(read_camera_yaml(path));
+    if (ext == ".yaml" || ext == ".yml") {
+        try {
+            return std::make_unique<PinholeCamera>(read_camera_yaml(path));
+        } catch (const std::invalid_argument& e) {
+            throw InputError(path.string() + ": " + e.what());
+        }
+    }
     if (ext != ".ecam")
         throw InputError(path.string() + ": unknown camera file type '" + ext +
                          "' (expected .npy, .json, .yaml (calibrate intrinsics) or .ecam)");

@@ -10,10 +10,17 @@
 namespace easyreg {
 
 GrayImage read_gray_image(const std::filesystem::path& path) {
-    const cv::Mat m = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+    // Gray, keeping 16 bits when the file has them (AHAT reflectivity exported as PNG).
+    const cv::Mat m = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
     if (m.empty()) throw InputError(path.string() + ": not a readable image");
-    GrayImage g{path.filename().string(), m.cols, m.rows, {}};
-    g.pixels.assign(m.datastart, m.dataend);
+    if (m.depth() == CV_16U) {
+        std::vector<std::uint16_t> ab(m.begin<std::uint16_t>(), m.end<std::uint16_t>());
+        return normalise_active_brightness(ab, m.cols, m.rows, path.filename().string());
+    }
+    cv::Mat g8;
+    m.convertTo(g8, CV_8U);
+    GrayImage g{path.filename().string(), g8.cols, g8.rows, {}};
+    g.pixels.assign(g8.datastart, g8.dataend);
     return g;
 }
 
@@ -54,19 +61,31 @@ PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
     } catch (const cv::Exception& e) {
         throw InputError(path.string() + ": not OpenCV YAML (" + e.msg + ")");
     }
-    cv::Mat K, d;
-    fs["camera_matrix"] >> K;
-    fs["distortion_coefficients"] >> d;
     PinholeIntrinsics c;
-    fs["image_width"] >> c.width;
-    fs["image_height"] >> c.height;
-    if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
-        throw InputError(path.string() + ": needs image_width, image_height and a 3x3 camera_matrix");
-    K.convertTo(K, CV_64F);
-    c.fx = K.at<double>(0, 0), c.fy = K.at<double>(1, 1), c.cx = K.at<double>(0, 2), c.cy = K.at<double>(1, 2);
-    if (!d.empty()) {
-        d.convertTo(d, CV_64F);
-        for (int k = 0; k < 5 && k < static_cast<int>(d.total()); ++k) c.distortion[k] = d.at<double>(k);
+    try {
+        cv::Mat K, d;
+        std::string model;
+        fs["camera_matrix"] >> K;
+        fs["distortion_coefficients"] >> d;
+        fs["image_width"] >> c.width;
+        fs["image_height"] >> c.height;
+        fs["camera_model"] >> model;
+        if (!model.empty() && model != "pinhole")
+            throw InputError(path.string() + ": camera_model '" + model + "' is not supported (pinhole)");
+        if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
+            throw InputError(path.string() + ": needs image_width, image_height and a 3x3 camera_matrix");
+        if (!d.empty() && d.total() != 4 && d.total() != 5)
+            throw InputError(path.string() + ": " + std::to_string(d.total()) +
+                             " distortion coefficients; the pinhole model takes k1 k2 p1 p2 [k3]");
+        K.convertTo(K, CV_64F);
+        c.fx = K.at<double>(0, 0), c.fy = K.at<double>(1, 1), c.cx = K.at<double>(0, 2), c.cy = K.at<double>(1, 2);
+        if (!(c.fx > 0 && c.fy > 0)) throw InputError(path.string() + ": focal lengths must be positive");
+        if (!d.empty()) {
+            d.convertTo(d, CV_64F);
+            for (int k = 0; k < static_cast<int>(d.total()); ++k) c.distortion[k] = d.at<double>(k);
+        }
+    } catch (const cv::Exception& e) {
+        throw InputError(path.string() + ": malformed camera YAML (" + e.msg + ")");
     }
     return c;
 }

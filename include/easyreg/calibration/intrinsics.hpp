@@ -19,10 +19,6 @@ struct ChessboardSpec {
     double square_mm = 25.0;
 };
 
-/// AHAT active brightness (uint16) to 8-bit for corner detection: a robust stretch between the
-/// 1st and 99th percentile of the valid pixels, so retro-reflective glints do not flatten the board.
-[[nodiscard]] GrayImage normalise_active_brightness(const std::vector<std::uint16_t>& ab, int width, int height,
-                                                    std::string name);
 
 /// The board's inner corners in OpenCV's order (row by row), sub-pixel refined; nullopt when
 /// the whole board is not found.
@@ -57,9 +53,9 @@ struct IntrinsicsResult {
     std::vector<ImageCalibration> images;  ///< every input, in input order
 };
 
-/// `progress(done, total)` is called after each image's detection. Throws std::invalid_argument
-/// when the board is found in fewer than `min_calibration_images` calibration images, or the
-/// images differ in size.
+/// `progress(done, total)` is called after each image's detection. An image of another size than
+/// the first is rejected with that reason. Throws std::invalid_argument when the board is found
+/// in fewer than `min_calibration_images` calibration images.
 [[nodiscard]] IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, const ChessboardSpec& board,
                                                     const IntrinsicsParams& params = {},
                                                     const std::function<void(int, int)>& progress = {});
