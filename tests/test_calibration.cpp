@@ -70,12 +70,15 @@ TEST(Intrinsics, HeldOutImagesAreEvaluatedAndBadOnesRejectedWithAReason) {
     auto images = left_images();
     GrayImage blank{"blank.png", 640, 480, std::vector<std::uint8_t>(640 * 480, 128)};
     images.push_back(blank);
+    // A stray image of another size first: rejected, and the other images still calibrate.
+    images.insert(images.begin(), GrayImage{"small.png", 320, 240, std::vector<std::uint8_t>(320 * 240, 128)});
     IntrinsicsParams p;  // 30 % held out
     const IntrinsicsResult r = calibrate_intrinsics(images, {9, 6, 25.0}, p);
     EXPECT_EQ(r.evaluation_images, 3);  // floor(0.3 × 13)
     EXPECT_EQ(r.calibration_images, 10);
     EXPECT_GT(r.evaluation_mean_px, 0.05);
     EXPECT_LT(r.evaluation_mean_px, 1.5);
+    EXPECT_NE(r.images.front().rejected_reason.find("differs"), std::string::npos) << r.images.front().rejected_reason;
     EXPECT_FALSE(r.images.back().found);
     EXPECT_NE(r.images.back().rejected_reason.find("not found"), std::string::npos);
     // A board that is not there at all is an error that says so.

@@ -114,8 +114,10 @@ TEST(DepthCorrectionFiles, RoundTripAndClearErrors) {
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("rigid"), std::string::npos) << e.what();
     }
-    std::ofstream(dir / "p.csv") << "x,y,z\n1,2,3\n# a comment\n\n4;5;6\n";
+    std::ofstream(dir / "p.csv") << "# traced 2026-12-13\nx,y,z\n1,2,3\n# a comment\n\n4;5;6\n";
     EXPECT_EQ(read_tool_points_csv(dir / "p.csv").size(), 2u);
+    std::ofstream(dir / "r.json") << R"({"format": "easyreg-depth-correction", "T_corrected_measured": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "region": {"type": "sphere", "center_mm": [0, 0, 500], "radius_mm": -5}})";
+    EXPECT_THROW((void)load_depth_correction(dir / "r.json"), InputError);
     std::ofstream(dir / "q.csv") << "1,2,3\n4,5\n";
     try {
         (void)read_tool_points_csv(dir / "q.csv");

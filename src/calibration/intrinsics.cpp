@@ -1,6 +1,7 @@
 #include "easyreg/calibration/intrinsics.hpp"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
@@ -72,15 +73,22 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, cons
     IntrinsicsResult res;
     const std::vector<cv::Point3f> obj = board_points(board);
     std::vector<std::vector<cv::Point2f>> corners(images.size());
+    // The calibration's image size: the most common one (a stray first image must not make
+    // every good one "the wrong size").
+    std::map<std::pair<int, int>, int> sizes;
+    for (const auto& im : images) ++sizes[{im.width, im.height}];
     cv::Size size;
+    int most = 0;
+    for (const auto& [wh, n] : sizes)
+        if (n > most) most = n, size = cv::Size(wh.first, wh.second);
     for (std::size_t i = 0; i < images.size(); ++i) {
         const GrayImage& im = images[i];
         ImageCalibration ic;
         ic.name = im.name;
-        if (size.area() == 0) size = cv::Size(im.width, im.height);
         if (cv::Size(im.width, im.height) != size) {
             ic.rejected_reason = "size " + std::to_string(im.width) + "x" + std::to_string(im.height) +
-                                 " differs from the first image's";
+                                 " differs from the other images' " + std::to_string(size.width) + "x" +
+                                 std::to_string(size.height);
         } else {
             if (auto c = detect_chessboard(im, board)) {
                 ic.found = true;

@@ -61,7 +61,7 @@ std::vector<Vec3> read_tool_points_csv(const std::filesystem::path& path) {
         double x, y, z;
         std::string extra;
         if (!(ss >> x >> y >> z) || (ss >> extra)) {
-            if (pts.empty() && n == 1 && line.find_first_of("0123456789") == std::string::npos) continue;  // header
+            if (pts.empty() && line.find_first_of("0123456789") == std::string::npos) continue;  // a header
             throw InputError(path.string() + ":" + std::to_string(n) + ": expected three numbers x,y,z (mm), got '" +
                              line + "'");
         }
@@ -92,12 +92,16 @@ DepthCorrection load_depth_correction(const std::filesystem::path& path) {
         const auto j = nlohmann::json::parse(in);
         if (j.value("format", "") != "easyreg-depth-correction")
             throw std::runtime_error("not an easyreg depth correction (\"format\" missing)");
+        if (j.value("version", 1) != 1)
+            throw std::runtime_error("version " + std::to_string(j.value("version", 0)) + " is not supported (1)");
         DepthCorrection c;
         c.T_corrected_measured = pose_from_json(j.at("T_corrected_measured"), "T_corrected_measured");
         const auto& r = j.at("region");
         const std::string type = r.at("type").get<std::string>();
         if (type == "sphere") {
-            c.region = SphereRegion{vec3(r.at("center_mm")), r.at("radius_mm").get<double>()};
+            const double radius = r.at("radius_mm").get<double>();
+            if (!(radius > 0.0)) throw std::runtime_error("region.radius_mm must be > 0");
+            c.region = SphereRegion{vec3(r.at("center_mm")), radius};
         } else if (type == "box") {
             c.region = BoxRegion{pose_from_json(r.at("T_camera_box"), "region.T_camera_box"), vec3(r.at("half_extent_mm"))};
         } else if (type != "everywhere") {

@@ -54,7 +54,7 @@ struct IntrinsicsResult {
 };
 
 /// `progress(done, total)` is called after each image's detection. An image of another size than
-/// the first is rejected with that reason. Throws std::invalid_argument when the board is found
+/// most of them is rejected with that reason. Throws std::invalid_argument when the board is found
 /// in fewer than `min_calibration_images` calibration images.
 [[nodiscard]] IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, const ChessboardSpec& board,
                                                     const IntrinsicsParams& params = {},
