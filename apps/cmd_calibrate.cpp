@@ -128,9 +128,8 @@ int run_depth_correction(const DepthCorrectionArgs& a) {
     for (const auto& x : measured.points)
         if (!region_contains(region, x)) outside.points.push_back(x);
     const PointErrors out_before = tool_point_errors(outside, outside_tool, p.max_pair_distance_mm);
-    PointCloud outside_corrected = outside;
-    for (auto& x : outside_corrected.points) x = fit.correction.T_corrected_measured * x;
-    const PointErrors out_after = tool_point_errors(outside_corrected, outside_tool, p.max_pair_distance_mm);
+    const PointErrors out_after =
+        tool_point_errors(transformed(outside, fit.correction.T_corrected_measured), outside_tool, p.max_pair_distance_mm);
 
     const Pose& T = fit.correction.T_corrected_measured;
     std::cout << std::fixed << std::setprecision(2) << "tool points: " << fit.tool_points << " in the region ("

@@ -11,15 +11,19 @@
 namespace easyreg {
 namespace {
 
+nlohmann::json pose_json(const Pose& T) {  // row-major 4x4
+    nlohmann::json m = nlohmann::json::array();
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) m.push_back(T.matrix()(i, j));
+    return m;
+}
+
 nlohmann::json region_json(const Region& r) {
     if (const auto* s = std::get_if<SphereRegion>(&r))
         return {{"type", "sphere"}, {"center_mm", {s->center_mm.x(), s->center_mm.y(), s->center_mm.z()}},
                 {"radius_mm", s->radius_mm}};
     if (const auto* b = std::get_if<BoxRegion>(&r)) {
-        nlohmann::json m = nlohmann::json::array();
-        for (int i = 0; i < 4; ++i)
-            for (int j = 0; j < 4; ++j) m.push_back(b->T_frame_box.matrix()(i, j));
-        return {{"type", "box"}, {"T_camera_box", m},
+        return {{"type", "box"}, {"T_camera_box", pose_json(b->T_frame_box)},
                 {"half_extent_mm", {b->half_extent_mm.x(), b->half_extent_mm.y(), b->half_extent_mm.z()}}};
     }
     return {{"type", "everywhere"}};
@@ -74,12 +78,9 @@ std::vector<Vec3> read_tool_points_csv(const std::filesystem::path& path) {
 }
 
 void save_depth_correction(const std::filesystem::path& path, const DepthCorrectionFit& fit) {
-    nlohmann::json m = nlohmann::json::array();
-    for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) m.push_back(fit.correction.T_corrected_measured.matrix()(i, j));
     const nlohmann::json j = {
         {"format", "easyreg-depth-correction"}, {"version", 1},
-        {"T_corrected_measured", m}, {"region", region_json(fit.correction.region)},
+        {"T_corrected_measured", pose_json(fit.correction.T_corrected_measured)}, {"region", region_json(fit.correction.region)},
         {"tool_points", fit.tool_points}, {"paired", fit.paired},
         {"before", stats(fit.before)}, {"after", stats(fit.after)}, {"reduction", fit.reduction}};
     write_file_atomically(path, [&](std::ostream& os) { os << j.dump(2) << "\n"; });

@@ -1,11 +1,11 @@
 #include "easyreg/depth_correction.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
+#include "easyreg/plane.hpp"
 #include "easyreg/registration/nearest_neighbors.hpp"
 #include "easyreg/rigid_fit.hpp"
 
@@ -39,15 +39,12 @@ SurfaceFoot surface_foot(const NearestNeighbors& nn, const std::vector<Vec3>& pt
     f.found = true;
     f.foot = pts[hits.front().index];
     if (hits.size() >= 3) {
-        Vec3 c = Vec3::Zero();
-        for (const auto& h : hits) c += pts[h.index];
-        c /= static_cast<double>(hits.size());
-        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-        for (const auto& h : hits) cov += (pts[h.index] - c) * (pts[h.index] - c).transpose();
-        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-        if (es.eigenvalues()(0) < 0.25 * es.eigenvalues()(1)) {  // a surface, not a blob or a line
-            const Vec3 n = es.eigenvectors().col(0);
-            f.foot = x - n * n.dot(x - c);
+        std::vector<int> idx;
+        for (const auto& h : hits) idx.push_back(h.index);
+        const SpreadRatios s = spread_ratios(pts, idx);
+        if (s.plane < 0.5 * s.line) {  // λ₀ < λ₁ / 4: a surface, not a blob or a line
+            const Plane plane = fit_plane(pts, idx);
+            f.foot = x - plane.normal * plane.distance(x);
         }
     }
     f.distance = (x - f.foot).norm();
@@ -98,7 +95,7 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
             to.push_back(L);
         }
         fit.paired = static_cast<int>(from.size());
-        if (from.size() < 3 || collinearity_ratio(from) < 0.05)
+        if (from.size() < 3 || spread_ratios(from).line < 0.05)
             throw std::invalid_argument("depth correction: " + std::to_string(from.size()) +
                                         " tool points pair with the measured surface; need at least 3, not on one line");
         const Pose T_new = rigid_fit(from, to);
@@ -110,9 +107,7 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
     }
     fit.correction = {T, region};
     fit.before = tool_point_errors(inside, tool, p.max_pair_distance_mm);
-    PointCloud corrected = inside;
-    for (auto& x : corrected.points) x = T * x;
-    fit.after = tool_point_errors(corrected, tool, p.max_pair_distance_mm);
+    fit.after = tool_point_errors(transformed(inside, T), tool, p.max_pair_distance_mm);
     const double b = fit.before.median_mm();
     fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
     return fit;

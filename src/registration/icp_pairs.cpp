@@ -1,7 +1,7 @@
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
+#include "easyreg/plane.hpp"
 #include "icp_core.hpp"
 
 namespace easyreg {
@@ -22,15 +22,13 @@ double median_spacing(const PointCloud& cloud, const NearestNeighbors& tree) {
 
 void estimate_pca_normals(PointCloud& cloud, const NearestNeighbors& tree, int k) {
     cloud.normals.assign(cloud.size(), Vec3::UnitZ());
+    std::vector<int> idx;
     for (std::size_t i = 0; i < cloud.size(); ++i) {
         const auto hits = tree.k_nearest(cloud.points[i], k);
         if (hits.size() < 3) continue;
-        Vec3 mean = Vec3::Zero();
-        for (const auto& h : hits) mean += cloud.points[h.index];
-        mean /= static_cast<double>(hits.size());
-        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-        for (const auto& h : hits) cov += (cloud.points[h.index] - mean) * (cloud.points[h.index] - mean).transpose();
-        cloud.normals[i] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+        idx.clear();
+        for (const auto& h : hits) idx.push_back(h.index);
+        cloud.normals[i] = fit_plane(cloud.points, idx).normal;
     }
 }
 

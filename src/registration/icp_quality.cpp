@@ -9,15 +9,17 @@ void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
     // The last pairs were found at the final pose or within one converged step of it: re-place
     // their source points at the final pose rather than search again.
     const Pose& T = out.T_target_source;
-    std::vector<IcpPair> pairs = set.pairs;
-    for (auto& pr : pairs) {
-        pr.p = T * pr.src;
-        pr.r = pr.n.dot(pr.p - pr.q);  // along the target normal, whatever the metric
+    struct Inlier {
+        Vec3 p, n;
+        double r;  // along the target normal, whatever the metric
+    };
+    std::vector<Inlier> inl;
+    inl.reserve(set.pairs.size());
+    for (const auto& pr : set.pairs) {
+        const Vec3 p = T * pr.src;
+        if ((p - pr.q).norm() <= params.inlier_distance_mm) inl.push_back({p, pr.n, pr.n.dot(p - pr.q)});
     }
     const int used = set.used();
-    std::vector<const IcpPair*> inl;
-    for (const auto& pr : pairs)
-        if ((pr.p - pr.q).norm() <= params.inlier_distance_mm) inl.push_back(&pr);
     out.inliers = static_cast<int>(inl.size());
     out.inlier_fraction = used > 0 ? static_cast<double>(inl.size()) / used : 0.0;
     if (inl.empty()) {
@@ -28,22 +30,22 @@ void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
     }
     double ss = 0.0;
     Vec3 c = Vec3::Zero();
-    for (const auto* pr : inl) {
-        ss += pr->r * pr->r;
-        c += pr->p;
+    for (const auto& pr : inl) {
+        ss += pr.r * pr.r;
+        c += pr.p;
     }
     out.rmse_mm = std::sqrt(ss / inl.size());
     c /= static_cast<double>(inl.size());
     // The information a point-to-plane fit has about each pose direction; rotations are scaled
     // by the inliers' RMS radius so they compare with translations in mm.
     double r2 = 0.0;
-    for (const auto* pr : inl) r2 += (pr->p - c).squaredNorm();
+    for (const auto& pr : inl) r2 += (pr.p - c).squaredNorm();
     const double L = std::sqrt(r2 / inl.size());
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    for (const auto* pr : inl) {
+    for (const auto& pr : inl) {
         Eigen::Matrix<double, 6, 1> J;
-        J.head<3>() = (pr->p - c).cross(pr->n) / std::max(L, 1e-9);
-        J.tail<3>() = pr->n;
+        J.head<3>() = (pr.p - c).cross(pr.n) / std::max(L, 1e-9);
+        J.tail<3>() = pr.n;
         H.noalias() += J * J.transpose();
     }
     const auto ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(H).eigenvalues();

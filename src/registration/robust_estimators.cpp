@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "easyreg/registration/tls_solver.hpp"
+#include "easyreg/rigid_fit.hpp"
 
 namespace easyreg {
 
@@ -63,10 +64,7 @@ Eigen::Matrix3d weighted_rotation(const std::vector<Vec3>& a, const std::vector<
                                   const std::vector<double>& weight) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     for (std::size_t k = 0; k < a.size(); ++k) H += (weight.empty() ? 1.0 : weight[k]) * a[k] * b[k].transpose();
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    return svd.matrixV() * D * svd.matrixU().transpose();
+    return rotation_from_cross_covariance(H);
 }
 
 Eigen::Matrix3d gnc_tls_rotation(const std::vector<Vec3>& a, const std::vector<Vec3>& b,

@@ -1,4 +1,5 @@
 #include "easyreg/registration/tls_solver.hpp"
+#include "easyreg/rigid_fit.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <chrono>
@@ -77,18 +78,6 @@ Graph consistency_graph(const std::vector<Vec3>& src, const std::vector<Vec3>& d
     return g;
 }
 
-// Spread of the inlier model points: sqrt of eigenvalue ratios of their covariance.
-void spread_ratios(const std::vector<Vec3>& pts, const std::vector<int>& idx, double& line, double& plane) {
-    Vec3 c = Vec3::Zero();
-    for (int i : idx) c += pts[i];
-    c /= static_cast<double>(idx.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int i : idx) cov += (pts[i] - c) * (pts[i] - c).transpose();
-    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvalues();  // ascending
-    const double l1 = std::max(ev[2], 1e-300);
-    line = std::sqrt(std::max(ev[1], 0.0) / l1);
-    plane = std::sqrt(std::max(ev[0], 0.0) / l1);
-}
 
 }  // namespace
 
@@ -179,13 +168,12 @@ TlsSolution solve_tls(const std::vector<Vec3>& src, const std::vector<Vec3>& dst
         out.reason = "the pose explains only " + std::to_string(out.inliers.size()) + " correspondences";
         return out;
     }
-    double line, plane;
-    spread_ratios(src, out.inliers, line, plane);
-    if (line < p.min_collinearity_ratio) {
+    const SpreadRatios spread = spread_ratios(src, out.inliers);  // of the inlier model points
+    if (spread.line < p.min_collinearity_ratio) {
         out.reason = "inliers are nearly collinear: rotation about their line is undetermined";
         return out;
     }
-    if (plane < p.min_planarity_ratio) {
+    if (spread.plane < p.min_planarity_ratio) {
         out.reason = "inliers are nearly coplanar";
         return out;
     }
