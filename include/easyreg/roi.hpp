@@ -1,5 +1,6 @@
 #pragma once
 // The human-in-the-loop region of interest: only scene points inside it are registered.
+#include <cstdint>
 #include <variant>
 
 #include "easyreg/types.hpp"
@@ -16,6 +17,9 @@ struct BoxRegion {
     Pose T_frame_box = Pose::Identity();
     Vec3 half_extent_mm = Vec3::Zero();
 };
+
+/// Which frame a region (or tool points) from the headset is given in.
+enum class RegionFrame : std::uint8_t { camera = 0, world = 1 };
 
 /// No region (everything), a sphere or a box, in the frame of the points it is applied to.
 using Region = std::variant<std::monostate, SphereRegion, BoxRegion>;
