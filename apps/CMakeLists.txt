@@ -12,8 +12,11 @@ add_executable(easyreg
   cmd_bench_icp.cpp
   cmd_bench_icp_speed.cpp
   cmd_bench_tracking.cpp
-  cmd_bench_solver.cpp)
-target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration
+  cmd_bench_solver.cpp
+  cmd_serve.cpp
+  cmd_replay.cpp
+  pipeline_config.cpp)
+target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration easyreg_tracking easyreg_net
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX benchmark::benchmark)
 target_compile_definitions(easyreg PRIVATE
   EASYREG_VERSION="${PROJECT_VERSION}"

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "easyreg/camera_model.hpp"
+#include "easyreg/types.hpp"
 
 namespace easyreg::cli {
 
@@ -35,6 +36,10 @@ int recorded_exit_code();
 /// The AHAT camera to use: --camera if given, else the bundled real unit-ray table.
 std::unique_ptr<CameraModel> load_camera_or_default(const std::string& camera_path);
 
+/// The model to register: a prepared model cloud (PLY with normals, from `easyreg prepare`)
+/// or a mesh, prepared on the fly (mm; implausible units are refused). Throws InputError.
+easyreg::PointCloud load_model_cloud(const std::string& path);
+
 /// Where the bundled data lives (installed share/easyreg, or the source tree's data/).
 std::filesystem::path bundled_data_dir();
 
@@ -44,6 +49,8 @@ void register_inspect(CLI::App& app);
 void register_export(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_calibrate(CLI::App& app);
+void register_serve(CLI::App& app);
+void register_replay(CLI::App& app);
 void register_bench_global(CLI::App& bench);
 void register_bench_solver(CLI::App& bench);
 void register_bench_icp(CLI::App& bench);

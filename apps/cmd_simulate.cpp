@@ -12,6 +12,7 @@
 #include "easyreg/mesh_io.hpp"
 #include "easyreg/model_prep.hpp"
 #include "easyreg/recording.hpp"
+#include "easyreg/net/simulated_headset.hpp"
 #include "easyreg/sim/simulator.hpp"
 
 namespace easyreg::cli {
@@ -25,7 +26,53 @@ struct SimulateArgs {
     std::string units = "mm";
     int frames = -1;
     long long seed = -1;
+    // --connect: play the headset to a server instead of writing a recording
+    std::string connect, token, json;
+    int repeat = 1;
+    int tool_points = 100;
+    bool no_roi = false, no_tool_points = false, no_camera = false;
 };
+
+int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::shared_ptr<const CameraModel> camera,
+                         const sim::Scenario& scenario) {
+    const auto colon = a.connect.rfind(':');
+    if (colon == std::string::npos || colon == 0) throw UsageError("--connect takes HOST:PORT, not '" + a.connect + "'");
+    net::SimulatedHeadsetOptions o;
+    o.host = a.connect.substr(0, colon);
+    try {
+        o.port = std::stoi(a.connect.substr(colon + 1));
+    } catch (const std::exception&) {
+        throw UsageError("--connect: '" + a.connect.substr(colon + 1) + "' is not a port");
+    }
+    o.token = a.token;
+    o.repeat = a.repeat;
+    o.send_roi = !a.no_roi;
+    o.send_tool_points = !a.no_tool_points;
+    o.send_camera = !a.no_camera;
+    o.tool_points = a.tool_points;
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const sim::Simulator simulator(mesh, *camera, scenario);
+    const bool tty = isatty(STDERR_FILENO);
+    net::SimulatedSession session;
+    try {
+        session = net::run_simulated_headset(simulator, model, *camera, o.send_camera ? camera : nullptr, o,
+                                             [&](const std::string& m) { if (tty) std::cerr << "\r" << m << "   " << std::flush; });
+    } catch (const std::runtime_error& e) {
+        if (tty) std::cerr << "\n";
+        spdlog::error("{}", e.what());
+        return kFailed;
+    }
+    if (tty) std::cerr << "\n";
+    for (const auto& e : session.errors) spdlog::warn("server ERROR {}: {}", net::error_code_name(e.code), e.text);
+    for (const auto& s : session.status) {
+        const auto j = nlohmann::json::parse(s, nullptr, false);
+        if (j.is_object() && j.value("event", "") != "status") spdlog::info("server: {}", s);
+    }
+    const std::string report = net::session_report_json(session.frames, session.context);
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << report << "\n"; });
+    std::cout << report << "\n";
+    return kOk;
+}
 
 int run_simulate(const SimulateArgs& a) {
     const LengthUnit unit = a.units == "m" ? LengthUnit::metre : LengthUnit::millimetre;
@@ -34,7 +81,7 @@ int run_simulate(const SimulateArgs& a) {
         throw InputError(a.mesh + ": " + *msg);
     scale_mesh(mesh, to_mm_factor(unit));
     orient_outward(mesh);
-    const auto camera = load_camera_or_default(a.camera);
+    std::shared_ptr<const CameraModel> camera = load_camera_or_default(a.camera);
 
     sim::Scenario scenario;
     std::string scenario_text = "{}";
@@ -51,6 +98,8 @@ int run_simulate(const SimulateArgs& a) {
     }
     if (a.frames > 0) scenario.frames = a.frames;
     if (a.seed >= 0) scenario.seed = static_cast<std::uint64_t>(a.seed);
+    if (!a.connect.empty()) return run_simulate_connect(a, mesh, std::move(camera), scenario);
+    if (a.output.empty()) throw UsageError("give -o REC.ereg to record, or --connect HOST:PORT to play a server");
 
     nlohmann::json meta = {{"source", "easyreg simulate"},
                            {"mesh", std::filesystem::path(a.mesh).filename().string()},
@@ -95,7 +144,18 @@ void register_simulate(CLI::App& app) {
         ->required()->check(CLI::ExistingFile);
     cmd->add_option("--scenario", args->scenario, "scenario JSON (docs/simulator.md); default: "
                     "static on a table, 500 mm away, 45 Hz")->check(CLI::ExistingFile);
-    cmd->add_option("-o,--output", args->output, "output recording .ereg")->required();
+    cmd->add_option("-o,--output", args->output, "output recording .ereg");
+    cmd->add_option("--connect", args->connect, "HOST:PORT: play the headset to a running `easyreg serve` in real time "
+                                                "and report the poses against ground truth");
+    cmd->add_option("--token", args->token, "with --connect: the server's token");
+    cmd->add_option("--json", args->json, "with --connect: write the session report (docs/benchmarks.md keys)");
+    cmd->add_option("--repeat", args->repeat, "with --connect: play the rendered frames this many times")
+        ->capture_default_str()->check(CLI::Range(1, 100000));
+    cmd->add_option("--tool-points", args->tool_points, "with --connect: tool-traced surface points sent for the depth correction")
+        ->capture_default_str()->check(CLI::Range(3, 10000));
+    cmd->add_flag("--no-roi", args->no_roi, "with --connect: do not send a region of interest");
+    cmd->add_flag("--no-tool-points", args->no_tool_points, "with --connect: do not send tool points (no depth correction)");
+    cmd->add_flag("--no-camera", args->no_camera, "with --connect: do not send the camera table in HELLO");
     cmd->add_option("--camera", args->camera, "camera model (.npy unit-ray table, .json, .ecam); "
                     "default: the bundled real AHAT table")->check(CLI::ExistingFile);
     cmd->add_option("--units", args->units, "length unit of the mesh")->capture_default_str()

@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
     register_export(app);
     register_bench(app);
     register_calibrate(app);
+    register_serve(app);
+    register_replay(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

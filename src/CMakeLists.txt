@@ -86,3 +86,38 @@ add_library(easyreg_calibration STATIC calibration/extrinsics.cpp calibration/in
 target_link_libraries(easyreg_calibration PUBLIC easyreg_core PRIVATE opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
 target_include_directories(easyreg_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_options(easyreg_calibration PRIVATE ${EASYREG_WARNINGS})
+
+# The session pipeline: registration -> tracking state machine (no I/O).
+add_library(easyreg_tracking STATIC tracking/pipeline.cpp)
+target_link_libraries(easyreg_tracking PUBLIC easyreg_core easyreg_registration)
+target_compile_options(easyreg_tracking PRIVATE ${EASYREG_WARNINGS})
+
+# The wire protocol alone (pure bytes; the fuzz target links only this).
+add_library(easyreg_protocol STATIC net/protocol.cpp)
+target_link_libraries(easyreg_protocol PUBLIC easyreg_core PRIVATE easyreg_io)
+target_compile_options(easyreg_protocol PRIVATE ${EASYREG_WARNINGS})
+
+# The server, the headset client, the session processor (recording, events) and the simulated headset.
+add_library(easyreg_net STATIC
+  net/client.cpp
+  net/server.cpp
+  net/session_processor.cpp
+  net/session_report.cpp
+  net/simulated_headset.cpp
+  net/socket.cpp)
+target_link_libraries(easyreg_net PUBLIC easyreg_protocol easyreg_tracking easyreg_io easyreg_sim Threads::Threads
+  PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json)
+target_compile_options(easyreg_net PRIVATE ${EASYREG_WARNINGS})
+
+# libFuzzer target for the message decoder, where clang is the compiler:
+#   CC=clang CXX=clang++ cmake -DEASYREG_FUZZ=ON ...; build/src/fuzz_protocol -max_total_time=60
+option(EASYREG_FUZZ "Build the libFuzzer target for the protocol decoder (clang only)" OFF)
+if(EASYREG_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "EASYREG_FUZZ needs clang (libFuzzer)")
+  endif()
+  add_executable(fuzz_protocol net/fuzz_protocol.cpp)
+  target_link_libraries(fuzz_protocol PRIVATE easyreg_protocol)
+  target_compile_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()

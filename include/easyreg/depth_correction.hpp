@@ -24,6 +24,9 @@ struct DepthCorrectionParams {
                                          ///< point is not paired (it was traced off the surface)
     int iterations = 50;                 ///< re-pair after each fit until the fit stops moving
     double convergence_mm = 1e-3;
+    /// Fit R and t (the paper). Off: t only — over a large region an along-ray bias is closer
+    /// to a shift than to any rotation, and few noisy tool points can tilt a full fit.
+    bool fit_rotation = true;
 };
 
 /// Error of tool points against a measured surface: each point's distance to the surface, i.e.

@@ -25,6 +25,9 @@ inline constexpr std::uint32_t kMaxRecordPayload = 8u * 1024 * 1024 + 4096;
 struct RecordedFrame {
     Frame frame;
     std::optional<Pose> T_camera_model_truth;  ///< ground truth, written by the simulator
+    /// `serve --record`: the server received this frame but did not process it (a newer one
+    /// won), so `replay` skips it to reproduce the served poses.
+    bool server_dropped = false;
 };
 
 class RecordingWriter {
@@ -38,7 +41,8 @@ public:
 
     /// Appends one record and flushes it to the OS. Throws OutputError (naming the file)
     /// when the write fails; the file then ends in at most one partial record.
-    void append(const Frame& frame, const std::optional<Pose>& T_camera_model_truth = std::nullopt);
+    void append(const Frame& frame, const std::optional<Pose>& T_camera_model_truth = std::nullopt,
+                bool server_dropped = false);
     void close();
     [[nodiscard]] std::uint64_t frames_written() const { return frames_; }
 

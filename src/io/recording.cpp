@@ -15,6 +15,7 @@ constexpr char kFileMagic[4] = {'E', 'R', 'E', 'G'};
 constexpr char kRecordMagic[4] = {'F', 'R', 'A', 'M'};
 constexpr std::uint8_t kHasRigPose = 1u << 0;
 constexpr std::uint8_t kHasTruth = 1u << 1;
+constexpr std::uint8_t kServerDropped = 1u << 2;
 constexpr std::uint32_t kMaxHeader = 64u * 1024 * 1024;
 
 void put_pose(detail::ByteWriter& w, const Pose& T) {
@@ -80,14 +81,14 @@ void RecordingWriter::close() {
     file_ = nullptr;
 }
 
-void RecordingWriter::append(const Frame& frame, const std::optional<Pose>& truth) {
+void RecordingWriter::append(const Frame& frame, const std::optional<Pose>& truth, bool server_dropped) {
     if (!file_) throw OutputError(path_.string() + ": recording is closed");
     if (!frame.consistent()) throw std::invalid_argument("frame arrays do not match its size");
     detail::ByteWriter w;
     w.put_bytes(kRecordMagic, 4);
     w.put(std::uint32_t{0});  // payload length, patched below
     const std::uint8_t flags =
-        (frame.T_world_rig ? kHasRigPose : 0) | (truth ? kHasTruth : 0);
+        (frame.T_world_rig ? kHasRigPose : 0) | (truth ? kHasTruth : 0) | (server_dropped ? kServerDropped : 0);
     w.put(frame.sequence);
     w.put(frame.host_ticks);
     w.put(flags);
@@ -210,6 +211,7 @@ std::optional<RecordedFrame> RecordingReader::next() {
                     f.height = r.get<std::uint16_t>("height");
                     if (flags & kHasRigPose) f.T_world_rig = get_pose(r, "T_world_rig");
                     if (flags & kHasTruth) out.T_camera_model_truth = get_pose(r, "T_camera_model");
+                    out.server_dropped = (flags & kServerDropped) != 0;
                     f.depth_mm.resize(f.pixel_count());
                     f.active_brightness.resize(f.pixel_count());
                     r.get_bytes(f.depth_mm.data(), f.pixel_count() * 2, "depth image");

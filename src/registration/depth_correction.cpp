@@ -98,7 +98,14 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
         if (from.size() < 3 || spread_ratios(from).line < 0.05)
             throw std::invalid_argument("depth correction: " + std::to_string(from.size()) +
                                         " tool points pair with the measured surface; need at least 3, not on one line");
-        const Pose T_new = rigid_fit(from, to);
+        Pose T_new = Pose::Identity();
+        if (p.fit_rotation) {
+            T_new = rigid_fit(from, to);
+        } else {
+            Vec3 shift = Vec3::Zero();
+            for (std::size_t i = 0; i < from.size(); ++i) shift += to[i] - from[i];
+            T_new.translation() = shift / static_cast<double>(from.size());
+        }
         // Stop when no paired point moved more than the convergence distance.
         double moved = 0.0;
         for (const auto& x : from) moved = std::max(moved, (T_new * x - T * x).norm());

@@ -1,0 +1,99 @@
+// easyreg serve --model MODEL: the server a tethered HoloLens 2 streams AHAT frames to; it
+// registers the anatomy, tracks it every frame and streams poses back (docs/protocol.md).
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli_common.hpp"
+#include "easyreg/depth_correction_io.hpp"
+#include "easyreg/net/server.hpp"
+#include "pipeline_config.hpp"
+
+namespace easyreg::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+struct ServeArgs {
+    std::string model, bind = "127.0.0.1", token, camera, correction, record, config;
+    int port = 9100;
+    double max_seconds = 0.0;
+};
+
+int run_serve(const ServeArgs& a) {
+    SessionConfig config;
+    if (!a.config.empty()) apply_config_file(a.config, config);
+    const PointCloud model = load_model_cloud(a.model);
+    std::shared_ptr<const CameraModel> camera = load_camera_or_default(a.camera);
+    spdlog::info("model {}: {} points; building features and search structures", a.model, model.size());
+    TrackingPipeline pipeline(model, camera, config.pipeline);
+    if (!a.correction.empty()) {
+        pipeline.set_correction(load_depth_correction(a.correction));
+        spdlog::info("depth correction {} applies to its region", a.correction);
+    }
+    const nlohmann::json meta = {{"source", "easyreg serve"}, {"model", std::filesystem::path(a.model).filename().string()},
+                                 {"correction", a.correction}};
+    net::SessionProcessor processor(pipeline, a.record, meta.dump());
+
+    net::ServerConfig& sc = config.server;
+    sc.bind = a.bind;
+    sc.port = a.port;
+    sc.token = a.token;
+    sc.model_name = std::filesystem::path(a.model).filename().string();
+    sc.model_points = static_cast<std::uint32_t>(model.size());
+    std::unique_ptr<net::Server> server;
+    try {
+        server = std::make_unique<net::Server>(sc, processor);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    server->start();
+    spdlog::info("listening on {}:{}{}{}", a.bind, server->port(), a.token.empty() ? "" : " (token required)",
+                 a.record.empty() ? "" : ", recording to " + a.record);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!g_stop) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (a.max_seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > a.max_seconds)
+            break;
+    }
+    spdlog::info("shutting down");
+    server->stop();
+    const auto s = server->stats();
+    spdlog::info("frames received {}, processed {}, dropped {} (+{} overflowed), sessions {}, protocol errors {}, timeouts {}",
+                 s.frames_received, s.frames_processed, s.frames_dropped, s.frames_overflowed, s.sessions, s.protocol_errors,
+                 s.timeouts);
+    if (!a.record.empty()) spdlog::info("recording {} closed: {} frames", a.record, processor.frames_recorded());
+    return kOk;
+}
+
+}  // namespace
+
+void register_serve(CLI::App& app) {
+    auto args = std::make_shared<ServeArgs>();
+    auto* cmd = app.add_subcommand("serve", "Serve a tethered HoloLens 2: register the model in its AHAT frames, track it "
+                                            "every frame, stream poses back (docs/protocol.md)");
+    cmd->add_option("--model", args->model, "prepared model (PLY with normals) or a mesh (.stl .ply .obj), mm")
+        ->required()->check(CLI::ExistingFile);
+    cmd->add_option("--bind", args->bind, "address to listen on; beyond loopback a --token is required")->capture_default_str();
+    cmd->add_option("--port", args->port, "TCP port")->capture_default_str()->check(CLI::Range(0, 65535));
+    cmd->add_option("--token", args->token, "shared secret the headset must send in HELLO");
+    cmd->add_option("--camera", args->camera, "camera model (.npy table, .json, .ecam, .yaml); default: the bundled AHAT "
+                                              "table (a headset's HELLO may send its own)")->check(CLI::ExistingFile);
+    cmd->add_option("--correction", args->correction, "region depth correction (calibrate depth-correction -o)")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--record", args->record, "record every frame received (and the session's events) to this .ereg");
+    cmd->add_option("--config", args->config, "JSON overriding pipeline, gate and server settings (docs/cli.md)")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--max-seconds", args->max_seconds, "stop after this long (0: until SIGINT/SIGTERM)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+    cmd->callback([args] { run_guarded("serve", [&] { return run_serve(*args); }); });
+}
+
+}  // namespace easyreg::cli

@@ -1,0 +1,69 @@
+#pragma once
+// `easyreg serve`'s TCP server: one headset session at a time, frames handed to a processing
+// thread newest-frame-wins, POSE per processed frame, STATUS once a second. docs/protocol.md.
+//
+// Two threads: the network thread accepts, reads, decodes, answers PING and queues frames and
+// events; the processing thread runs the SessionProcessor (registration, tracking, recording)
+// and sends POSE. The network thread never waits for processing, so frames keep arriving
+// while registration runs; the queue is bounded and frames a newer one replaced are dropped,
+// counted and still recorded.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "easyreg/net/session_processor.hpp"
+
+namespace easyreg::net {
+
+struct ServerConfig {
+    std::string bind = "127.0.0.1";  ///< loopback unless told otherwise
+    int port = 9100;                 ///< 0: any free port (tests)
+    std::string token;               ///< required (non-empty) when `bind` is not loopback
+    double hello_timeout_s = 5.0;    ///< a connection must say HELLO within this
+    double idle_timeout_s = 10.0;    ///< a session that sends nothing for this long is closed
+    double stall_timeout_s = 5.0;    ///< a message begun and not finished for this long
+    double send_timeout_s = 2.0;     ///< a headset that stops reading is dropped after this
+    std::size_t queue_frames = 64;   ///< frames waiting for processing at most (about 1.4 s)
+    double status_interval_s = 1.0;
+    bool server_has_camera = true;   ///< else HELLO must carry the headset's camera table
+    std::string model_name;          ///< for WELCOME
+    std::uint32_t model_points = 0;
+};
+
+/// Session-wide counts (thread-safe snapshot).
+struct ServerStats {
+    std::uint64_t connections = 0, sessions = 0, rejected_busy = 0, rejected_auth = 0, protocol_errors = 0,
+                  timeouts = 0;
+    std::uint64_t frames_received = 0, frames_processed = 0, frames_dropped = 0, frames_overflowed = 0,
+                  poses_sent = 0, catch_up_frames = 0;
+    double latency_ms_median_last_s = 0.0;
+    double input_fps = 0.0, processed_fps = 0.0;
+    std::string state = "SEARCHING";
+    double rmse_mm = 0.0;
+};
+
+class Server {
+public:
+    /// Validates the configuration (a token beyond loopback) and binds; throws
+    /// std::invalid_argument / std::runtime_error saying what is wrong.
+    Server(ServerConfig config, SessionProcessor& processor);
+    ~Server();
+    Server(const Server&) = delete;
+    Server& operator=(const Server&) = delete;
+
+    [[nodiscard]] int port() const;  ///< the bound port (useful with port 0)
+    /// Starts both threads and returns.
+    void start();
+    /// Thread-safe and idempotent: closes the session with ERROR shutting_down, lets the
+    /// processing thread record what is queued, closes the recording, joins both threads.
+    void stop();
+    [[nodiscard]] ServerStats stats() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace easyreg::net

@@ -1,0 +1,157 @@
+#pragma once
+// The session pipeline behind `serve` and `replay` (one code path): per frame, SEARCHING runs
+// depth correction, the region crop, global registration, robust refinement and the quality
+// gate; TRACKING runs ICP from the paper's initialisation rule with head-motion compensation
+// and the model-box crop, then the gate; failures report LOST at once and re-register after a
+// few frames. Deterministic: the same frames and events give the same poses. No I/O.
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "easyreg/camera_model.hpp"
+#include "easyreg/depth_correction.hpp"
+#include "easyreg/frame.hpp"
+#include "easyreg/registration/global_registration.hpp"
+#include "easyreg/registration/icp.hpp"
+#include "easyreg/roi.hpp"
+#include "easyreg/tracking/tracking_state.hpp"
+
+namespace easyreg {
+
+/// What a tracked pose must satisfy to be reported as TRACKING.
+struct QualityGateParams {
+    int min_scene_points = 150;        ///< in the predicted model box (at the tracking stride)
+    double max_rmse_mm = 2.5;          ///< point-to-plane RMSE of the inliers
+    /// Of the box's scene points, the share that lands on the model. Low on purpose: the box
+    /// also holds the table the anatomy lies on; occlusion is low_support's job.
+    double min_inlier_fraction = 0.3;
+    /// Inliers (scene points on the model) relative to the registration frame's: a hand over
+    /// the anatomy keeps the fraction high on what is left but this count falls.
+    double min_support_ratio = 0.3;
+    bool reject_ill_conditioned = true;  ///< a pose free to slide along the surface
+    /// Largest plausible motion of the model centre between accepted frames, plus a slack for
+    /// noise: anatomy on a table moves far slower; a larger step is a slide, not motion.
+    double max_speed_mm_s = 400.0;
+    double max_rotation_rate_deg_s = 180.0;
+    double jump_slack_mm = 3.0;
+    double jump_slack_deg = 3.0;
+};
+
+struct PipelineParams {
+    int registration_pixel_stride = 1;  ///< registration scene: every pixel of the region
+    int tracking_pixel_stride = 2;      ///< tracking: every 2nd pixel (frame → cloud 1.8 vs 19 ms)
+    double box_margin_mm = 5.0;         ///< the paper's AABB filter grown by this much
+    IcpMethod tracking_method = IcpMethod::robust_point_to_plane;  ///< best tracking score (docs/icp.md)
+    int lost_after_failures = 3;  ///< consecutive failed frames before global re-registration
+    QualityGateParams gate;
+    GlobalRegistrationParams global;
+    double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
+    double velocity_smoothing = 0.5;        ///< weight of the newest finite difference
+    DepthCorrectionParams correction;       ///< fitting TOOL_POINTS against a frame
+    /// The fitted correction's region: the sphere around the tool points grown by this much.
+    double correction_region_margin_mm = 20.0;
+};
+
+/// The model's velocity for display interpolation: `in_world` when both frames had rig poses.
+struct ModelVelocity {
+    Vec3 linear_mm_s = Vec3::Zero();      ///< of the pose's translation
+    Vec3 angular_deg_s = Vec3::Zero();    ///< rotation-vector rate, reference-frame axes
+    bool in_world = false;
+};
+
+/// The pipeline's answer for one frame (the POSE message's content).
+struct FrameResult {
+    std::uint64_t frame_sequence = 0;
+    std::int64_t host_ticks = 0;
+    TrackingState state = TrackingState::searching;
+    PoseReason reason = PoseReason::none;
+    bool pose_valid = false;  ///< T_camera_model is this frame's pose (state TRACKING)
+    Pose T_camera_model = Pose::Identity();
+    std::optional<Pose> T_world_model;  ///< when the frame had T_world_rig
+    double rmse_mm = 0, inlier_fraction = 0;
+    std::size_t scene_points = 0;
+    std::optional<ModelVelocity> velocity;
+    bool registered = false;       ///< global registration ran on this frame
+    double registration_ms = 0;    ///< its time, when it ran
+    double processing_ms = 0;      ///< the whole frame
+};
+
+/// Counts over the session, for status lines and reports.
+struct PipelineCounters {
+    std::uint64_t frames = 0, tracked = 0, lost = 0, registrations = 0, registrations_failed = 0,
+                  recoveries = 0;
+};
+
+class TrackingPipeline {
+public:
+    /// `model`: the prepared model cloud (mm, outward normals). Builds the model's features and
+    /// nearest-neighbour structures once (about a second).
+    TrackingPipeline(const PointCloud& model, std::shared_ptr<const CameraModel> camera,
+                     PipelineParams params = {});
+    ~TrackingPipeline();
+
+    /// The camera the frames come from (a headset may send its own table).
+    void set_camera(std::shared_ptr<const CameraModel> camera);
+    [[nodiscard]] const CameraModel& camera() const { return *camera_; }
+    void set_T_rig_camera(const Pose& T_rig_camera) { T_rig_camera_ = T_rig_camera; }
+    /// The user's region; a world-frame region is carried into each frame's camera frame
+    /// with its rig pose (frames without one use it as if camera-frame).
+    void set_region(const Region& region, RegionFrame frame);
+    void set_correction(std::optional<DepthCorrection> correction) { correction_ = std::move(correction); }
+    [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
+    /// Fits the region-specific depth correction from tool-traced points against `frame`'s
+    /// raw surface and adopts it. The region is the sphere around the points grown by
+    /// `correction_region_margin_mm`. Throws std::invalid_argument when it cannot (world-frame points and
+    /// no rig pose, too few paired points).
+    DepthCorrectionFit fit_correction(const Frame& frame, const std::vector<Vec3>& tool_points, RegionFrame points_frame);
+
+    void reset();                 ///< back to SEARCHING, forgetting every pose
+    void request_registration();  ///< register again on the next frame, even while tracking
+    void set_paused(bool paused) { paused_ = paused; }
+
+    [[nodiscard]] FrameResult process(const Frame& frame);
+    [[nodiscard]] TrackingState state() const { return state_; }
+    [[nodiscard]] const PipelineCounters& counters() const { return counters_; }
+    [[nodiscard]] const PointCloud& model() const;
+    [[nodiscard]] const Aabb& model_box() const { return model_box_; }
+
+private:
+    struct Accepted {
+        Pose T_camera_model;
+        std::optional<Pose> T_world_camera;
+        std::int64_t host_ticks;
+    };
+    [[nodiscard]] Pose T_camera_region(const Frame& frame) const;
+    [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only) const;
+    void search(const Frame& frame, FrameResult& out);
+    void track(const Frame& frame, FrameResult& out);
+    /// ICP from `start` onto the box-cropped scene; fills `out` and says whether the gate passed.
+    bool track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out);
+    [[nodiscard]] std::optional<Pose> predicted_start(const Frame& frame) const;
+    void accept(const Frame& frame, FrameResult& out);
+    [[nodiscard]] std::optional<Pose> T_world_camera(const Frame& frame) const;
+    [[nodiscard]] DepthCorrectionFit fit_correction_along_rays(const Frame& frame, const std::vector<Vec3>& tool_camera,
+                                                               const SphereRegion& region) const;
+
+    PipelineParams params_;
+    std::shared_ptr<const CameraModel> camera_;
+    std::unique_ptr<IcpTarget> model_target_;
+    std::unique_ptr<GlobalRegistration> global_;
+    Aabb model_box_;
+    Pose T_rig_camera_ = Pose::Identity();
+    Region region_;
+    RegionFrame region_frame_ = RegionFrame::camera;
+    std::optional<DepthCorrection> correction_;
+
+    TrackingState state_ = TrackingState::searching;
+    bool paused_ = false;
+    bool register_requested_ = false;
+    std::optional<Accepted> last_success_;
+    std::optional<Pose> registration_pose_;
+    double registration_support_ = 0.0;  ///< inliers of the registration frame
+    int failures_ = 0;
+    std::optional<ModelVelocity> velocity_;
+    PipelineCounters counters_;
+};
+
+}  // namespace easyreg

@@ -1,0 +1,458 @@
+#include "easyreg/net/server.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <spdlog/spdlog.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "socket.hpp"
+
+namespace easyreg::net {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using detail::Fd;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::int64_t steady_ticks() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count() / 100;
+}
+
+/// One connected headset. The network thread owns reading and closing; both threads send,
+/// under `send_mutex`, so messages never interleave on the wire.
+struct Session {
+    Fd fd;
+    std::uint64_t id = 0;
+    std::string peer;
+    std::mutex send_mutex;
+    std::atomic<bool> open{true};
+    std::uint32_t send_sequence = 0;
+    StreamDecoder decoder;
+    bool hello_done = false;
+    Clock::time_point connected = Clock::now(), last_rx = Clock::now();
+    std::size_t pending_at_last_rx = 0;
+};
+
+bool send_message(Session& s, const Message& m, std::chrono::milliseconds timeout) {
+    std::lock_guard lock(s.send_mutex);
+    if (!s.open) return false;
+    const auto bytes = encode(m, s.send_sequence++);
+    if (detail::send_all(s.fd.get(), bytes.data(), bytes.size(), timeout)) return true;
+    s.open = false;  // the network thread closes it
+    return false;
+}
+
+struct QueuedFrame {
+    Frame frame;
+    Clock::time_point received;
+    std::uint64_t session = 0;
+};
+struct QueuedEvent {
+    SessionEvent event;
+    std::uint64_t session = 0;
+};
+using QueueItem = std::variant<QueuedFrame, QueuedEvent>;
+
+PoseMessage pose_message(const FrameResult& r, bool catch_up) {
+    PoseMessage m;
+    m.frame_sequence = r.frame_sequence;
+    m.host_ticks = r.host_ticks;
+    m.state = r.state;
+    m.reason = r.reason;
+    if (r.pose_valid) m.flags |= pose_flags::kPoseValid;
+    if (r.T_world_model) m.flags |= pose_flags::kWorldPose;
+    if (catch_up) m.flags |= pose_flags::kCatchUp;
+    if (r.pose_valid && r.velocity) m.flags |= pose_flags::kVelocityValid;
+    if (r.registered) m.flags |= pose_flags::kRegistered;
+    m.T_camera_model = r.T_camera_model;
+    if (r.T_world_model) m.T_world_model = *r.T_world_model;
+    m.rmse_mm = static_cast<float>(r.rmse_mm);
+    m.inlier_fraction = static_cast<float>(r.inlier_fraction);
+    m.scene_points = static_cast<std::uint32_t>(r.scene_points);
+    if (r.velocity) {
+        m.linear_velocity_mm_s = r.velocity->linear_mm_s.cast<float>();
+        m.angular_velocity_deg_s = r.velocity->angular_deg_s.cast<float>();
+    }
+    return m;
+}
+
+}  // namespace
+
+struct Server::Impl {
+    ServerConfig config;
+    SessionProcessor& processor;
+    Fd listener;
+    int wake_pipe[2] = {-1, -1};
+    std::thread network_thread, processing_thread;
+    std::atomic<bool> stopping{false};
+    bool started = false;
+    std::mutex stop_mutex;
+
+    std::shared_ptr<Session> session;  // network thread; read by processing under session_mutex
+    mutable std::mutex session_mutex;
+    std::uint64_t next_session_id = 1;
+
+    std::mutex queue_mutex;
+    std::condition_variable queue_cv;
+    std::deque<QueueItem> queue;
+    std::size_t queued_frames = 0;
+    bool network_done = false;
+
+    mutable std::mutex stats_mutex;
+    ServerStats stats;
+    std::vector<double> latency_window;
+    std::uint64_t received_at_last_status = 0, processed_at_last_status = 0;
+    Clock::time_point last_status = Clock::now();
+
+    Impl(ServerConfig c, SessionProcessor& p) : config(std::move(c)), processor(p) {}
+
+    std::chrono::milliseconds send_timeout() const {
+        return std::chrono::milliseconds(static_cast<int>(config.send_timeout_s * 1000));
+    }
+
+    std::shared_ptr<Session> current_session() const {
+        std::lock_guard lock(session_mutex);
+        return session;
+    }
+
+    void wake() {
+        const char c = 1;
+        [[maybe_unused]] auto n = ::write(wake_pipe[1], &c, 1);
+    }
+
+    // ---- network thread --------------------------------------------------------------------
+
+    void close_session(const std::string& why) {
+        std::shared_ptr<Session> s;
+        {
+            std::lock_guard lock(session_mutex);
+            s.swap(session);
+        }
+        if (!s) return;
+        {
+            std::lock_guard lock(s->send_mutex);
+            s->open = false;
+            ::shutdown(s->fd.get(), SHUT_RDWR);
+            s->fd.reset();
+        }
+        spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
+    }
+
+    void fail_session(ErrorCode code, const std::string& text) {
+        if (auto s = current_session()) {
+            spdlog::warn("session {} ({}): {} - {}", s->id, s->peer, error_code_name(code), text);
+            send_message(*s, ErrorMessage{code, text}, std::chrono::milliseconds(200));
+        }
+        {
+            std::lock_guard lock(stats_mutex);
+            if (code == ErrorCode::timeout) ++stats.timeouts;
+            else if (code == ErrorCode::auth_failed) ++stats.rejected_auth;
+            else ++stats.protocol_errors;
+        }
+        close_session(std::string("ERROR ") + error_code_name(code));
+    }
+
+    void enqueue(QueueItem item) {
+        {
+            std::lock_guard lock(queue_mutex);
+            if (std::holds_alternative<QueuedFrame>(item)) {
+                if (queued_frames >= config.queue_frames) {
+                    // Processing has stalled for longer than the queue holds: drop the oldest.
+                    auto it = std::find_if(queue.begin(), queue.end(),
+                                           [](const QueueItem& q) { return std::holds_alternative<QueuedFrame>(q); });
+                    queue.erase(it);
+                    --queued_frames;
+                    std::lock_guard s(stats_mutex);
+                    ++stats.frames_overflowed;
+                }
+                ++queued_frames;
+            }
+            queue.push_back(std::move(item));
+        }
+        queue_cv.notify_one();
+    }
+
+    void handle_hello(Session& s, Hello&& h) {
+        if (s.hello_done) throw ProtocolError(ErrorCode::unexpected_message, "a second HELLO in one session");
+        if (!config.token.empty() && !detail::constant_time_equal(h.token, config.token))
+            throw ProtocolError(ErrorCode::auth_failed, "wrong or missing token");
+        if (!h.camera && !config.server_has_camera)
+            throw ProtocolError(ErrorCode::no_camera, "the server has no camera model (serve --camera) and HELLO carried none");
+        s.hello_done = true;
+        {
+            std::lock_guard lock(stats_mutex);
+            ++stats.sessions;
+        }
+        spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s.id, s.peer, h.device, h.app,
+                     h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
+        enqueue(QueuedEvent{SessionStart{h.camera, h.T_rig_camera}, s.id});
+        send_message(s, Welcome{"easyreg", config.model_name, config.model_points}, send_timeout());
+    }
+
+    void handle(Session& s, Message&& m) {
+        const MessageType type = type_of(m);
+        if (!s.hello_done && type != MessageType::hello)
+            throw ProtocolError(ErrorCode::unexpected_message, std::string(message_type_name(type)) + " before HELLO");
+        switch (type) {
+            case MessageType::hello: return handle_hello(s, std::get<Hello>(std::move(m)));
+            case MessageType::frame: {
+                {
+                    std::lock_guard lock(stats_mutex);
+                    ++stats.frames_received;
+                }
+                return enqueue(QueuedFrame{std::move(std::get<FrameMessage>(m).frame), Clock::now(), s.id});
+            }
+            case MessageType::roi: return enqueue(QueuedEvent{std::get<RoiMessage>(std::move(m)), s.id});
+            case MessageType::tool_points: return enqueue(QueuedEvent{std::get<ToolPointsMessage>(std::move(m)), s.id});
+            case MessageType::command: return enqueue(QueuedEvent{std::get<CommandMessage>(m), s.id});
+            case MessageType::ping:
+                send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, send_timeout());
+                return;
+            default:
+                throw ProtocolError(ErrorCode::unexpected_message,
+                                    std::string(message_type_name(type)) + " is a server-to-headset message");
+        }
+    }
+
+    void accept_connections() {
+        while (true) {
+            sockaddr_storage addr{};
+            socklen_t len = sizeof addr;
+            Fd fd(::accept4(listener.get(), reinterpret_cast<sockaddr*>(&addr), &len, SOCK_NONBLOCK | SOCK_CLOEXEC));
+            if (!fd.valid()) return;
+            detail::set_nodelay(fd.get());
+            const std::string peer = detail::peer_name(fd.get());
+            {
+                std::lock_guard lock(stats_mutex);
+                ++stats.connections;
+            }
+            if (current_session()) {
+                spdlog::warn("connection from {} refused: a headset session is active", peer);
+                Session other;
+                other.fd = std::move(fd);
+                send_message(other, ErrorMessage{ErrorCode::busy, "another headset session is active"},
+                             std::chrono::milliseconds(200));
+                ::shutdown(other.fd.get(), SHUT_RDWR);
+                std::lock_guard lock(stats_mutex);
+                ++stats.rejected_busy;
+                continue;
+            }
+            auto s = std::make_shared<Session>();
+            s->fd = std::move(fd);
+            s->id = next_session_id++;
+            s->peer = peer;
+            spdlog::info("session {}: connection from {}", s->id, peer);
+            std::lock_guard lock(session_mutex);
+            session = std::move(s);
+        }
+    }
+
+    void read_session(Session& s) {
+        std::vector<std::uint8_t> buf(256 * 1024);
+        while (true) {
+            const ssize_t n = ::recv(s.fd.get(), buf.data(), buf.size(), 0);
+            if (n > 0) {
+                s.decoder.feed(buf.data(), static_cast<std::size_t>(n));
+                s.last_rx = Clock::now();
+                while (auto m = s.decoder.next()) handle(s, std::move(*m));
+                if (!s.open) return close_session("the headset stopped reading (send timed out)");
+                continue;
+            }
+            if (n == 0) {
+                const std::size_t pending = s.decoder.pending_bytes();
+                return close_session(pending > 0 ? "disconnected mid-message (" + std::to_string(pending) + " bytes of it received)"
+                                                 : "disconnected");
+            }
+            if (errno == EINTR) continue;
+            if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+            return close_session(std::string("read failed: ") + std::strerror(errno));
+        }
+    }
+
+    void check_timeouts(Session& s) {
+        const double quiet = seconds_since(s.last_rx);
+        if (!s.hello_done && seconds_since(s.connected) > config.hello_timeout_s)
+            return fail_session(ErrorCode::timeout, "no HELLO within " + std::to_string(config.hello_timeout_s) + " s");
+        if (s.decoder.pending_bytes() > 0 && quiet > config.stall_timeout_s)
+            return fail_session(ErrorCode::timeout, "a message stalled: " + std::to_string(s.decoder.pending_bytes()) +
+                                                        " bytes of it arrived, then nothing for " +
+                                                        std::to_string(config.stall_timeout_s) + " s");
+        if (quiet > config.idle_timeout_s)
+            return fail_session(ErrorCode::timeout, "nothing received for " + std::to_string(config.idle_timeout_s) + " s");
+    }
+
+    void status_tick() {
+        if (seconds_since(last_status) < config.status_interval_s) return;
+        const double dt = seconds_since(last_status);
+        last_status = Clock::now();
+        nlohmann::json j;
+        {
+            std::lock_guard lock(stats_mutex);
+            stats.input_fps = (stats.frames_received - received_at_last_status) / dt;
+            stats.processed_fps = (stats.frames_processed - processed_at_last_status) / dt;
+            received_at_last_status = stats.frames_received;
+            processed_at_last_status = stats.frames_processed;
+            std::vector<double> w;
+            w.swap(latency_window);
+            if (!w.empty()) {
+                std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+                stats.latency_ms_median_last_s = w[w.size() / 2];
+            }
+            j = {{"state", stats.state}, {"input_fps", stats.input_fps}, {"processed_fps", stats.processed_fps},
+                 {"frames_received", stats.frames_received}, {"frames_processed", stats.frames_processed},
+                 {"dropped_frames", stats.frames_dropped + stats.frames_overflowed},
+                 {"latency_ms_median", stats.latency_ms_median_last_s}, {"rmse_mm", stats.rmse_mm}};
+        }
+        auto s = current_session();
+        if (!s || !s->hello_done) return;
+        spdlog::info("{:<9} in {:5.1f} fps  processed {:5.1f} fps  latency {:5.1f} ms  RMSE {:.2f} mm  dropped {}",
+                     j["state"].get<std::string>(), j["input_fps"].get<double>(), j["processed_fps"].get<double>(),
+                     j["latency_ms_median"].get<double>(), j["rmse_mm"].get<double>(), j["dropped_frames"].get<std::uint64_t>());
+        j["event"] = "status";
+        send_message(*s, StatusMessage{j.dump()}, send_timeout());
+    }
+
+    void network_loop() {
+        while (!stopping) {
+            auto s = current_session();
+            pollfd fds[3] = {{listener.get(), POLLIN, 0}, {wake_pipe[0], POLLIN, 0}, {-1, POLLIN, 0}};
+            if (s) fds[2].fd = s->fd.get();
+            ::poll(fds, s ? 3 : 2, 100);
+            if (fds[1].revents & POLLIN) {
+                char drain[64];
+                while (::read(wake_pipe[0], drain, sizeof drain) > 0) {
+                }
+            }
+            if (stopping) break;
+            if (fds[0].revents & POLLIN) accept_connections();
+            if (s) {
+                try {
+                    if (fds[2].revents & (POLLIN | POLLHUP | POLLERR)) read_session(*s);
+                    if (current_session() == s) check_timeouts(*s);
+                    if (current_session() == s && !s->open) close_session("the headset stopped reading (send timed out)");
+                } catch (const ProtocolError& e) {
+                    fail_session(e.code(), e.what());
+                }
+            }
+            status_tick();
+        }
+        if (auto s = current_session()) {
+            send_message(*s, ErrorMessage{ErrorCode::shutting_down, "the server is shutting down"},
+                         std::chrono::milliseconds(200));
+            close_session("server shutting down");
+        }
+        {
+            std::lock_guard lock(queue_mutex);
+            network_done = true;
+        }
+        queue_cv.notify_one();
+    }
+
+    // ---- processing thread -----------------------------------------------------------------
+
+    void send_to(std::uint64_t session_id, const Message& m) {
+        auto s = current_session();
+        if (s && s->id == session_id && s->hello_done) send_message(*s, m, send_timeout());
+    }
+
+    void processing_loop() {
+        bool catch_up = false;  // the last frame registered: work through what queued meanwhile
+        while (true) {
+            std::deque<QueueItem> batch;
+            {
+                std::unique_lock lock(queue_mutex);
+                queue_cv.wait(lock, [&] { return !queue.empty() || network_done; });
+                if (queue.empty() && network_done) break;
+                batch.swap(queue);
+                queued_frames = 0;
+            }
+            const bool draining = stopping;
+            std::size_t newest = batch.size();
+            for (std::size_t i = 0; i < batch.size(); ++i)
+                if (std::holds_alternative<QueuedFrame>(batch[i])) newest = i;
+            const bool batch_catch_up = catch_up;
+            catch_up = false;
+            for (std::size_t i = 0; i < batch.size(); ++i) {
+                if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
+                    processor.apply(e->event);
+                } else {
+                    auto& q = std::get<QueuedFrame>(batch[i]);
+                    if (draining || (!batch_catch_up && i != newest)) {
+                        processor.drop(q.frame);
+                        std::lock_guard lock(stats_mutex);
+                        ++stats.frames_dropped;
+                        continue;
+                    }
+                    const FrameResult r = processor.process(q.frame);
+                    catch_up = r.registered && r.pose_valid;
+                    PoseMessage pm = pose_message(r, batch_catch_up);
+                    pm.latency_ms = static_cast<float>(std::chrono::duration<double, std::milli>(Clock::now() - q.received).count());
+                    send_to(q.session, pm);
+                    std::lock_guard lock(stats_mutex);
+                    ++stats.frames_processed;
+                    ++stats.poses_sent;
+                    if (batch_catch_up) ++stats.catch_up_frames;
+                    else latency_window.push_back(pm.latency_ms);
+                    stats.state = state_name(r.state);
+                    stats.rmse_mm = r.rmse_mm;
+                }
+                const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
+                for (const auto& text : processor.take_status()) send_to(sid, StatusMessage{text});
+            }
+        }
+        processor.close();
+    }
+};
+
+Server::Server(ServerConfig config, SessionProcessor& processor)
+    : impl_(std::make_unique<Impl>(std::move(config), processor)) {
+    auto& c = impl_->config;
+    if (!detail::is_loopback(c.bind) && c.token.empty())
+        throw std::invalid_argument("--bind " + c.bind + " listens beyond loopback: a --token is required");
+    if (c.port < 0 || c.port > 65535) throw std::invalid_argument("port " + std::to_string(c.port) + " is out of range");
+    impl_->listener = detail::listen_tcp(c.bind, c.port);
+    if (::pipe2(impl_->wake_pipe, O_NONBLOCK | O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+}
+
+Server::~Server() {
+    stop();
+    for (int fd : impl_->wake_pipe)
+        if (fd >= 0) ::close(fd);
+}
+
+int Server::port() const { return detail::local_port(impl_->listener.get()); }
+
+void Server::start() {
+    std::lock_guard lock(impl_->stop_mutex);
+    if (impl_->started) return;
+    impl_->started = true;
+    impl_->processing_thread = std::thread([this] { impl_->processing_loop(); });
+    impl_->network_thread = std::thread([this] { impl_->network_loop(); });
+}
+
+void Server::stop() {
+    std::lock_guard lock(impl_->stop_mutex);
+    impl_->stopping = true;
+    impl_->wake();
+    if (impl_->network_thread.joinable()) impl_->network_thread.join();
+    if (impl_->processing_thread.joinable()) impl_->processing_thread.join();
+    if (!impl_->started) impl_->processor.close();
+}
+
+ServerStats Server::stats() const {
+    std::lock_guard lock(impl_->stats_mutex);
+    return impl_->stats;
+}
+
+}  // namespace easyreg::net

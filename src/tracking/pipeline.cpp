@@ -1,0 +1,375 @@
+#include "easyreg/tracking/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "easyreg/frame_cloud.hpp"
+#include "easyreg/model_box_crop.hpp"
+#include "easyreg/rigid_fit.hpp"
+
+namespace easyreg {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr double kTicksPerSecond = 1e7;
+
+Vec3 rotation_vector_deg(const Eigen::Matrix3d& R) {
+    const Eigen::AngleAxisd aa(R);
+    return aa.axis() * aa.angle() * 180.0 / M_PI;
+}
+
+}  // namespace
+
+const char* state_name(TrackingState state) {
+    switch (state) {
+        case TrackingState::searching: return "SEARCHING";
+        case TrackingState::tracking: return "TRACKING";
+        case TrackingState::lost: return "LOST";
+    }
+    return "?";
+}
+
+const char* reason_name(PoseReason reason) {
+    switch (reason) {
+        case PoseReason::none: return "none";
+        case PoseReason::registering: return "registering";
+        case PoseReason::registration_failed: return "registration_failed";
+        case PoseReason::too_few_points: return "too_few_points";
+        case PoseReason::high_rmse: return "high_rmse";
+        case PoseReason::few_inliers: return "few_inliers";
+        case PoseReason::ill_conditioned: return "ill_conditioned";
+        case PoseReason::low_support: return "low_support";
+        case PoseReason::pose_jump: return "pose_jump";
+        case PoseReason::paused: return "paused";
+        case PoseReason::no_camera: return "no_camera";
+    }
+    return "unknown";
+}
+
+TrackingPipeline::TrackingPipeline(const PointCloud& model, std::shared_ptr<const CameraModel> camera,
+                                   PipelineParams params)
+    : params_(std::move(params)), camera_(std::move(camera)) {
+    if (!camera_) throw std::invalid_argument("TrackingPipeline: no camera model");
+    if (model.size() < 100 || !model.has_normals())
+        throw std::invalid_argument("TrackingPipeline: the model needs at least 100 points with normals");
+    model_target_ = std::make_unique<IcpTarget>(model);
+    model_target_->build_surface_grid();
+    global_ = std::make_unique<GlobalRegistration>(model, params_.global);
+    model_box_ = bounding_box(model.points);
+}
+
+TrackingPipeline::~TrackingPipeline() = default;
+
+const PointCloud& TrackingPipeline::model() const { return model_target_->cloud(); }
+
+void TrackingPipeline::set_camera(std::shared_ptr<const CameraModel> camera) {
+    if (!camera) throw std::invalid_argument("TrackingPipeline: no camera model");
+    camera_ = std::move(camera);
+}
+
+void TrackingPipeline::set_region(const Region& region, RegionFrame frame) {
+    region_ = region;
+    region_frame_ = frame;
+}
+
+void TrackingPipeline::reset() {
+    state_ = TrackingState::searching;
+    last_success_.reset();
+    registration_pose_.reset();
+    velocity_.reset();
+    failures_ = 0;
+    register_requested_ = false;
+}
+
+void TrackingPipeline::request_registration() { register_requested_ = true; }
+
+std::optional<Pose> TrackingPipeline::T_world_camera(const Frame& frame) const {
+    if (!frame.T_world_rig) return std::nullopt;
+    return *frame.T_world_rig * T_rig_camera_;
+}
+
+Pose TrackingPipeline::T_camera_region(const Frame& frame) const {
+    if (region_frame_ == RegionFrame::world)
+        if (auto T_wc = T_world_camera(frame)) return T_wc->inverse();
+    return Pose::Identity();
+}
+
+PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only) const {
+    FrameCloudParams fp;
+    fp.pixel_stride = stride;
+    // Global registration estimates its own normals on a 4 mm grid; tracking uses the pixel
+    // grid's (the normal test keeps the near surface from pairing with the far side).
+    fp.compute_normals = !region_only;
+    if (region_only) fp.region = transform_region(region_, T_camera_region(frame));
+    PointCloud cloud = frame_to_cloud(frame, *camera_, fp).cloud;
+    if (correction_) cloud = apply_depth_correction(*correction_, cloud);
+    return cloud;
+}
+
+std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const {
+    // The paper's rule: the last successful pose (the previous frame's when it succeeded),
+    // else the registration pose. When both frames carry the head pose, the head's own motion
+    // between them is taken out, so only the anatomy's motion is left for ICP.
+    if (last_success_) {
+        const auto T_wc_now = T_world_camera(frame);
+        if (last_success_->T_world_camera && T_wc_now)
+            return T_wc_now->inverse() * *last_success_->T_world_camera * last_success_->T_camera_model;
+        return last_success_->T_camera_model;
+    }
+    return registration_pose_;
+}
+
+bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out) {
+    const QualityGateParams& g = params_.gate;
+    const PointCloud cropped = crop_to_model_box(scene, model_box_, start, params_.box_margin_mm);
+    out.scene_points = cropped.size();
+    if (static_cast<int>(cropped.size()) < g.min_scene_points) {
+        out.reason = PoseReason::too_few_points;
+        return false;
+    }
+    const RefineResult r = refine(*model_target_, cropped, start, tracking_params(params_.tracking_method));
+    out.rmse_mm = r.rmse_mm;
+    out.inlier_fraction = r.inlier_fraction;
+    out.T_camera_model = r.T_camera_model;
+    const double support = r.inlier_fraction * static_cast<double>(cropped.size());
+    const PoseReason why = r.rmse_mm > g.max_rmse_mm                                ? PoseReason::high_rmse
+                           : r.inlier_fraction < g.min_inlier_fraction               ? PoseReason::few_inliers
+                           : (g.reject_ill_conditioned && r.ill_conditioned)          ? PoseReason::ill_conditioned
+                           : support < g.min_support_ratio * registration_support_   ? PoseReason::low_support
+                                                                                       : PoseReason::none;
+    if (why != PoseReason::none) {
+        out.reason = why;
+        return false;
+    }
+    // A step the anatomy cannot have made in the time since the last accepted frame is a
+    // slide along a weak direction (RMSE and inliers stay plausible there), not motion.
+    const double dt = last_success_ ? std::max(0.0, (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond)
+                                    : 0.0;
+    const Vec3 c = model_box_.center();
+    const double step_mm = (r.T_camera_model * c - start * c).norm();
+    const double step_deg = rotation_angle_deg(r.T_camera_model.linear() * start.linear().transpose());
+    if (step_mm > g.max_speed_mm_s * dt + g.jump_slack_mm || step_deg > g.max_rotation_rate_deg_s * dt + g.jump_slack_deg) {
+        out.reason = PoseReason::pose_jump;
+        return false;
+    }
+    return true;
+}
+
+void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
+    out.state = TrackingState::tracking;
+    out.reason = PoseReason::none;
+    out.pose_valid = true;
+    const auto T_wc = T_world_camera(frame);
+    if (T_wc) out.T_world_model = *T_wc * out.T_camera_model;
+    if (last_success_) {
+        const double dt = (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond;
+        if (dt > 1e-4 && dt < 0.5) {
+            const bool world = T_wc && last_success_->T_world_camera;
+            const Pose now = world ? *out.T_world_model : out.T_camera_model;
+            const Pose before = world ? *last_success_->T_world_camera * last_success_->T_camera_model
+                                      : last_success_->T_camera_model;
+            ModelVelocity v;
+            v.in_world = world;
+            v.linear_mm_s = (now.translation() - before.translation()) / dt;
+            v.angular_deg_s = rotation_vector_deg(now.linear() * before.linear().transpose()) / dt;
+            if (velocity_ && velocity_->in_world == world) {
+                const double a = params_.velocity_smoothing;
+                v.linear_mm_s = a * v.linear_mm_s + (1 - a) * velocity_->linear_mm_s;
+                v.angular_deg_s = a * v.angular_deg_s + (1 - a) * velocity_->angular_deg_s;
+            }
+            velocity_ = v;
+        }
+    }
+    out.velocity = velocity_;
+    last_success_ = Accepted{out.T_camera_model, T_wc, frame.host_ticks};
+    failures_ = 0;
+    if (state_ == TrackingState::lost) ++counters_.recoveries;
+    state_ = TrackingState::tracking;
+    ++counters_.tracked;
+}
+
+void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
+    const auto t0 = Clock::now();
+    out.registered = true;
+    register_requested_ = false;
+    ++counters_.registrations;
+    const PointCloud scene = scene_cloud(frame, params_.registration_pixel_stride, true);
+    out.scene_points = scene.size();
+    auto fail = [&](PoseReason why) {
+        out.reason = why;
+        out.registration_ms = ms_since(t0);
+        ++counters_.registrations_failed;
+    };
+    if (static_cast<int>(scene.size()) < params_.gate.min_scene_points) return fail(PoseReason::too_few_points);
+    const GlobalResult g = global_->register_scene(scene);
+    if (!g.valid) return fail(PoseReason::registration_failed);
+    // Refine on every region pixel near the model, then settle the handover on the tracking
+    // stride so the support the gate compares against is counted the way tracking counts it.
+    const PointCloud near = crop_to_model_box(scene, model_box_, g.T_camera_model, params_.box_margin_mm);
+    const RefineResult r = refine(*model_target_, near, g.T_camera_model, refinement_params());
+    if (r.rmse_mm > params_.max_registration_rmse_mm || r.inlier_fraction < params_.gate.min_inlier_fraction ||
+        r.ill_conditioned)
+        return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse
+                    : r.ill_conditioned                          ? PoseReason::ill_conditioned
+                                                                 : PoseReason::few_inliers);
+    const PointCloud tracking_scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
+    const std::optional<Accepted> previous = last_success_;
+    last_success_.reset();  // the jump test measures from the registration pose, not an old track
+    registration_support_ = 0.0;
+    if (!track_from(tracking_scene, r.T_camera_model, frame, out)) {
+        last_success_ = previous;
+        return fail(out.reason);
+    }
+    registration_pose_ = out.T_camera_model;
+    registration_support_ = out.inlier_fraction * static_cast<double>(out.scene_points);
+    velocity_.reset();
+    out.registration_ms = ms_since(t0);
+    accept(frame, out);
+}
+
+void TrackingPipeline::track(const Frame& frame, FrameResult& out) {
+    const std::optional<Pose> start = predicted_start(frame);
+    if (!start) return search(frame, out);
+    const PointCloud scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
+    if (track_from(scene, *start, frame, out)) return accept(frame, out);
+    ++failures_;
+    ++counters_.lost;
+    state_ = TrackingState::lost;
+    out.pose_valid = false;
+}
+
+FrameResult TrackingPipeline::process(const Frame& frame) {
+    const auto t0 = Clock::now();
+    FrameResult out;
+    out.frame_sequence = frame.sequence;
+    out.host_ticks = frame.host_ticks;
+    ++counters_.frames;
+    if (!frame.consistent() || frame.width != camera_->width() || frame.height != camera_->height()) {
+        out.state = state_;
+        out.reason = PoseReason::no_camera;
+        return out;
+    }
+    if (paused_) {
+        out.state = state_;
+        out.reason = PoseReason::paused;
+    } else if (state_ == TrackingState::lost && failures_ >= params_.lost_after_failures) {
+        // Re-register, but first try the cheap local track from the last success: after a
+        // brief occlusion the anatomy is usually still where it was.
+        track(frame, out);
+        if (!out.pose_valid) {
+            FrameResult searched;
+            searched.frame_sequence = out.frame_sequence;
+            searched.host_ticks = out.host_ticks;
+            search(frame, searched);
+            out = searched;
+        }
+    } else if (state_ == TrackingState::searching || register_requested_) {
+        search(frame, out);
+        if (!out.pose_valid && state_ == TrackingState::tracking) state_ = TrackingState::lost;
+    } else {
+        track(frame, out);
+    }
+    if (!out.pose_valid) out.T_camera_model = Pose::Identity();  // never hand out a rejected pose
+    out.state = out.pose_valid ? TrackingState::tracking : state_;
+    out.processing_ms = ms_since(t0);
+    return out;
+}
+
+DepthCorrectionFit TrackingPipeline::fit_correction_along_rays(const Frame& frame, const std::vector<Vec3>& tool_camera,
+                                                               const SphereRegion& region) const {
+    // ToF errs along each pixel's ray, so each tool point is paired with what the sensor
+    // measured on its own ray (the median range of a 5x5 pixel window, against the noise):
+    // pairing with the nearest measured point instead leaves the shift along the surface
+    // undetermined, and on a gently curved back that is most of an oblique view's bias.
+    std::vector<Vec3> measured, tool;
+    for (const Vec3& L : tool_camera) {
+        const auto px = camera_->project(L);
+        if (!px) continue;
+        const int u0 = static_cast<int>(std::lround(px->x())), v0 = static_cast<int>(std::lround(px->y()));
+        std::vector<double> ranges;
+        for (int v = v0 - 2; v <= v0 + 2; ++v)
+            for (int u = u0 - 2; u <= u0 + 2; ++u) {
+                if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
+                const std::uint16_t d = frame.depth_at(u, v);
+                if (is_valid_depth(d)) ranges.push_back(d);
+            }
+        if (ranges.size() < 5) continue;
+        std::nth_element(ranges.begin(), ranges.begin() + ranges.size() / 2, ranges.end());
+        const Vec3 m = L.normalized() * ranges[ranges.size() / 2];
+        if ((m - L).norm() > params_.correction.max_pair_distance_mm) continue;  // traced off the surface
+        measured.push_back(m);
+        tool.push_back(L);
+    }
+    // A point traced behind a nearer surface (or off it) sees another range on its ray: keep
+    // the pairs whose range error agrees with the others' median within 3 mm.
+    std::vector<double> dev;
+    for (std::size_t i = 0; i < tool.size(); ++i) dev.push_back(measured[i].norm() - tool[i].norm());
+    if (!dev.empty()) {
+        std::vector<double> sorted = dev;
+        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+        const double med = sorted[sorted.size() / 2];
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < tool.size(); ++i)
+            if (std::abs(dev[i] - med) <= 3.0) {
+                measured[k] = measured[i];
+                tool[k] = tool[i];
+                ++k;
+            }
+        measured.resize(k);
+        tool.resize(k);
+    }
+    DepthCorrectionFit fit;
+    fit.tool_points = static_cast<int>(tool_camera.size());
+    fit.paired = static_cast<int>(tool.size());
+    if (tool.size() < 3 || spread_ratios(tool).line < 0.05)
+        throw std::invalid_argument("depth correction: " + std::to_string(tool.size()) +
+                                    " tool points pair with the measured surface; need at least 3, not on one line");
+    Pose T = Pose::Identity();
+    if (params_.correction.fit_rotation) {
+        T = rigid_fit(measured, tool);
+    } else {
+        Vec3 shift = Vec3::Zero();
+        for (std::size_t i = 0; i < tool.size(); ++i) shift += tool[i] - measured[i];
+        T.translation() = shift / static_cast<double>(tool.size());
+    }
+    for (std::size_t i = 0; i < tool.size(); ++i) {
+        fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
+        fit.after.distance_mm.push_back((T * measured[i] - tool[i]).norm());
+    }
+    fit.correction = {T, region};
+    const double b = fit.before.median_mm();
+    fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
+    return fit;
+}
+
+DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const std::vector<Vec3>& tool_points,
+                                                    RegionFrame points_frame) {
+    if (!frame.consistent() || frame.width != camera_->width() || frame.height != camera_->height())
+        throw std::invalid_argument("the frame does not match the camera model");
+    std::vector<Vec3> tool_camera = tool_points;
+    if (points_frame == RegionFrame::world) {
+        const auto T_wc = T_world_camera(frame);
+        if (!T_wc) throw std::invalid_argument("world-frame tool points, but the last frame carried no T_world_rig");
+        const Pose T_cw = T_wc->inverse();
+        for (auto& p : tool_camera) p = T_cw * p;
+    }
+    if (tool_camera.size() < 3) throw std::invalid_argument("fewer than 3 tool points");
+    Vec3 centre = Vec3::Zero();
+    for (const auto& p : tool_camera) centre += p;
+    centre /= static_cast<double>(tool_camera.size());
+    double radius = 0.0;
+    for (const auto& p : tool_camera) radius = std::max(radius, (p - centre).norm());
+    const SphereRegion region{centre, radius + params_.correction_region_margin_mm};
+    DepthCorrectionFit fit = fit_correction_along_rays(frame, tool_camera, region);
+    correction_ = fit.correction;
+    return fit;
+}
+
+}  // namespace easyreg
