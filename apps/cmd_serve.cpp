@@ -46,6 +46,8 @@ int run_serve(const ServeArgs& a) {
     sc.token = a.token;
     sc.model_name = std::filesystem::path(a.model).filename().string();
     sc.model_points = static_cast<std::uint32_t>(model.size());
+    sc.camera_width = camera->width();
+    sc.camera_height = camera->height();
     std::unique_ptr<net::Server> server;
     try {
         server = std::make_unique<net::Server>(sc, processor);

@@ -14,8 +14,10 @@ add_executable(easyreg_tests
   test_recording.cpp
   test_scenario.cpp
   test_simulator.cpp
-  test_tls_solver.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration
+  test_tls_solver.cpp
+  test_protocol.cpp
+  test_server.cpp)
+target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration easyreg_tracking easyreg_net easyreg_protocol
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE

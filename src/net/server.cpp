@@ -40,6 +40,7 @@ struct Session {
     std::uint32_t send_sequence = 0;
     StreamDecoder decoder;
     bool hello_done = false;
+    int frame_width = 0, frame_height = 0;  // the camera this session's frames must match
     Clock::time_point connected = Clock::now(), last_rx = Clock::now();
     std::size_t pending_at_last_rx = 0;
 };
@@ -190,6 +191,8 @@ struct Server::Impl {
         if (!h.camera && !config.server_has_camera)
             throw ProtocolError(ErrorCode::no_camera, "the server has no camera model (serve --camera) and HELLO carried none");
         s.hello_done = true;
+        s.frame_width = h.camera ? h.camera->width() : config.camera_width;
+        s.frame_height = h.camera ? h.camera->height() : config.camera_height;
         {
             std::lock_guard lock(stats_mutex);
             ++stats.sessions;
@@ -207,6 +210,11 @@ struct Server::Impl {
         switch (type) {
             case MessageType::hello: return handle_hello(s, std::get<Hello>(std::move(m)));
             case MessageType::frame: {
+                const Frame& f = std::get<FrameMessage>(m).frame;
+                if (f.width != s.frame_width || f.height != s.frame_height)
+                    throw ProtocolError(ErrorCode::bad_frame, "FRAME is " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                                                                  ", the camera is " + std::to_string(s.frame_width) + "x" +
+                                                                  std::to_string(s.frame_height));
                 {
                     std::lock_guard lock(stats_mutex);
                     ++stats.frames_received;
@@ -343,6 +351,8 @@ struct Server::Impl {
                     if (current_session() == s && !s->open) close_session("the headset stopped reading (send timed out)");
                 } catch (const ProtocolError& e) {
                     fail_session(e.code(), e.what());
+                } catch (const std::exception& e) {  // never let one headset take the server down
+                    fail_session(ErrorCode::internal, std::string("internal error: ") + e.what());
                 }
             }
             status_tick();
@@ -384,6 +394,28 @@ struct Server::Impl {
             const bool batch_catch_up = catch_up;
             catch_up = false;
             for (std::size_t i = 0; i < batch.size(); ++i) {
+                try {
+                    process_item(batch, i, newest, draining, batch_catch_up, catch_up);
+                } catch (const std::exception& e) {
+                    // A frame or event the pipeline cannot handle (or a recording write that
+                    // failed) is reported and the session goes on with the next one.
+                    spdlog::error("processing: {}", e.what());
+                    const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
+                    send_to(sid, StatusMessage{nlohmann::json{{"event", "error"}, {"message", e.what()}}.dump()});
+                }
+            }
+        }
+        try {
+            processor.close();
+        } catch (const std::exception& e) {
+            spdlog::error("closing the recording: {}", e.what());
+        }
+    }
+
+    void process_item(std::deque<QueueItem>& batch, std::size_t i, std::size_t newest, bool draining, bool batch_catch_up,
+                      bool& catch_up) {
+        {
+            {
                 if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
                     processor.apply(e->event);
                 } else {
@@ -392,7 +424,7 @@ struct Server::Impl {
                         processor.drop(q.frame);
                         std::lock_guard lock(stats_mutex);
                         ++stats.frames_dropped;
-                        continue;
+                        return;
                     }
                     const FrameResult r = processor.process(q.frame);
                     catch_up = r.registered && r.pose_valid;
@@ -411,7 +443,6 @@ struct Server::Impl {
                 for (const auto& text : processor.take_status()) send_to(sid, StatusMessage{text});
             }
         }
-        processor.close();
     }
 };
 

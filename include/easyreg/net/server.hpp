@@ -28,6 +28,7 @@ struct ServerConfig {
     std::size_t queue_frames = 64;   ///< frames waiting for processing at most (about 1.4 s)
     double status_interval_s = 1.0;
     bool server_has_camera = true;   ///< else HELLO must carry the headset's camera table
+    int camera_width = 512, camera_height = 512;  ///< the server camera's image size (FRAMEs must match)
     std::string model_name;          ///< for WELCOME
     std::uint32_t model_points = 0;
 };

@@ -1,0 +1,355 @@
+// The server over real loopback sockets: a simulated headset registers and tracks end to end;
+// bad clients (garbage, wrong magic, oversized, stalled, truncated, wrong token, a second
+// client) each get their ERROR and the server goes on serving the next one; a recording made
+// while serving replays to the same poses.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "easyreg/mesh_io.hpp"
+#include "easyreg/model_prep.hpp"
+#include "easyreg/net/client.hpp"
+#include "easyreg/net/server.hpp"
+#include "easyreg/net/simulated_headset.hpp"
+#include "easyreg/sim/scenario.hpp"
+#include "test_support.hpp"
+
+namespace easyreg::net {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct SharedData {
+    TriangleMesh mesh;
+    PointCloud model;
+    std::shared_ptr<const CameraModel> camera;
+    std::vector<Frame> frames;  ///< a few rendered frames of the static demo scene
+};
+
+const SharedData& shared() {
+    static const SharedData d = [] {
+        SharedData s;
+        s.mesh = read_mesh(test::bundled_data("spine_lumbar_L1-L5_vhm.ply"));
+        orient_outward(s.mesh);
+        s.model = prepare_model_from_mesh(s.mesh).cloud;
+        s.camera = load_camera(test::bundled_data("ahat/ahat_lut_sttar.npy"));
+        sim::Scenario sc = sim::make_scenario(s.mesh);
+        sc.frames = 4;
+        const sim::Simulator simulator(s.mesh, *s.camera, sc);
+        for (int k = 0; k < sc.frames; ++k) s.frames.push_back(simulator.render(k).frame);
+        return s;
+    }();
+    return d;
+}
+
+ServerConfig fast_config() {
+    ServerConfig c;
+    c.port = 0;
+    c.hello_timeout_s = 1.0;
+    c.idle_timeout_s = 1.5;
+    c.stall_timeout_s = 0.5;
+    c.status_interval_s = 0.5;
+    return c;
+}
+
+/// A server on a free loopback port with its own pipeline.
+struct Harness {
+    explicit Harness(ServerConfig config = fast_config(), std::filesystem::path record = {})
+        : pipeline(shared().model, shared().camera), processor(pipeline, std::move(record)), server(config, processor) {
+        server.start();
+    }
+    ~Harness() { server.stop(); }
+    TrackingPipeline pipeline;
+    SessionProcessor processor;
+    Server server;
+};
+
+Hello hello(const std::string& token = "") {
+    Hello h;
+    h.token = token;
+    h.device = "test headset";
+    h.app = "test_server";
+    return h;
+}
+
+/// Reads until an ERROR arrives (true if it has `code`) and the server then closes.
+bool expect_error(Client& c, ErrorCode code, std::chrono::milliseconds within = 3s) {
+    const auto deadline = std::chrono::steady_clock::now() + within;
+    std::optional<ErrorCode> got;
+    try {
+        while (std::chrono::steady_clock::now() < deadline) {
+            const auto m = c.receive(100ms);
+            if (m && std::holds_alternative<ErrorMessage>(*m)) {
+                got = std::get<ErrorMessage>(*m).code;
+                break;
+            }
+        }
+        if (!got) return false;
+        while (std::chrono::steady_clock::now() < deadline) (void)c.receive(100ms);  // until it closes
+        ADD_FAILURE() << "the server did not close the connection after ERROR";
+    } catch (const std::runtime_error&) {  // connection closed
+    }
+    if (got != code) ADD_FAILURE() << "got ERROR " << (got ? error_code_name(*got) : "none") << ", expected " << error_code_name(code);
+    return got == code;
+}
+
+/// A fresh client says HELLO, sends one frame and gets its POSE: the server is serving.
+void expect_serving(Harness& h, std::uint64_t sequence = 1000) {
+    Client c("127.0.0.1", h.server.port());
+    ASSERT_NO_THROW(say_hello(c, hello()));
+    Frame f = shared().frames[0];
+    f.sequence = sequence;
+    ASSERT_TRUE(c.send(FrameMessage{f}));
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < deadline) {
+        const auto m = c.receive(200ms);
+        if (m && std::holds_alternative<PoseMessage>(*m)) {
+            EXPECT_EQ(std::get<PoseMessage>(*m).frame_sequence, sequence);
+            return;
+        }
+    }
+    ADD_FAILURE() << "no POSE for the frame";
+}
+
+TEST(Server, GarbageBytesGetAnErrorAndTheNextClientIsServed) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());
+        std::vector<std::uint8_t> garbage(200);
+        for (std::size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<std::uint8_t>(i * 131 + 7);
+        ASSERT_TRUE(c.send_bytes(garbage));
+        EXPECT_TRUE(expect_error(c, ErrorCode::bad_magic));
+    }
+    expect_serving(h);
+    EXPECT_EQ(h.server.stats().protocol_errors, 1u);
+}
+
+TEST(Server, WrongVersionAndOversizedLengthAreRefusedFromTheHeader) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        auto bytes = encode(Ping{1}, 1);
+        bytes[4] = 9;  // version 9
+        ASSERT_TRUE(c.send_bytes(bytes));
+        EXPECT_TRUE(expect_error(c, ErrorCode::unsupported_version));
+    }
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
+        const std::uint32_t huge = 0xFFFFFF00u;
+        std::memcpy(bytes.data() + 8, &huge, 4);
+        bytes.resize(kHeaderBytes);  // the header alone must be enough to refuse it
+        ASSERT_TRUE(c.send_bytes(bytes));
+        EXPECT_TRUE(expect_error(c, ErrorCode::too_large, 1s));
+    }
+    expect_serving(h);
+}
+
+TEST(Server, StalledMessageTimesOutAndTheServerGoesOn) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        const auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
+        ASSERT_TRUE(c.send_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + bytes.size() / 2)));
+        EXPECT_TRUE(expect_error(c, ErrorCode::timeout));  // stall timeout 0.5 s
+    }
+    EXPECT_EQ(h.server.stats().timeouts, 1u);
+    expect_serving(h);
+}
+
+TEST(Server, SilentConnectionsTimeOut) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());  // never says HELLO (timeout 1 s)
+        EXPECT_TRUE(expect_error(c, ErrorCode::timeout));
+    }
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));  // then silent (idle timeout 1.5 s)
+        EXPECT_TRUE(expect_error(c, ErrorCode::timeout));
+    }
+    expect_serving(h);
+}
+
+TEST(Server, DisconnectMidFrameThenReconnect) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        const auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
+        ASSERT_TRUE(c.send_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + 1000)));
+    }  // closed mid-frame
+    std::this_thread::sleep_for(200ms);
+    expect_serving(h);
+    EXPECT_EQ(h.server.stats().frames_received, 1u);  // only the reconnected client's frame
+}
+
+TEST(Server, MessagesBeforeHelloAndServerMessagesFromTheHeadsetAreRefused) {
+    Harness h;
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_TRUE(c.send(FrameMessage{shared().frames[0]}));
+        EXPECT_TRUE(expect_error(c, ErrorCode::unexpected_message));
+    }
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        ASSERT_TRUE(c.send(Welcome{"x", "y", 1}));
+        EXPECT_TRUE(expect_error(c, ErrorCode::unexpected_message));
+    }
+    {
+        Client c("127.0.0.1", h.server.port());
+        ASSERT_NO_THROW(say_hello(c, hello()));
+        Frame wrong = Frame::blank(256, 256, 500);
+        ASSERT_TRUE(c.send(FrameMessage{wrong}));
+        EXPECT_TRUE(expect_error(c, ErrorCode::bad_frame));
+    }
+    expect_serving(h);
+}
+
+TEST(Server, TokenIsCheckedAndRequiredBeyondLoopback) {
+    ServerConfig c = fast_config();
+    c.token = "correct horse";
+    Harness h(c);
+    {
+        Client bad("127.0.0.1", h.server.port());
+        ASSERT_TRUE(bad.send(hello("correct hors")));
+        EXPECT_TRUE(expect_error(bad, ErrorCode::auth_failed));
+    }
+    {
+        Client none("127.0.0.1", h.server.port());
+        ASSERT_TRUE(none.send(hello("")));
+        EXPECT_TRUE(expect_error(none, ErrorCode::auth_failed));
+    }
+    Client good("127.0.0.1", h.server.port());
+    EXPECT_NO_THROW(say_hello(good, hello("correct horse")));
+    EXPECT_EQ(h.server.stats().rejected_auth, 2u);
+
+    TrackingPipeline p(shared().model, shared().camera);
+    SessionProcessor proc(p);
+    ServerConfig open = fast_config();
+    open.bind = "0.0.0.0";
+    EXPECT_THROW(Server(open, proc), std::invalid_argument);
+}
+
+TEST(Server, SecondClientGetsBusyWhileTheFirstKeepsItsSession) {
+    Harness h;
+    Client first("127.0.0.1", h.server.port());
+    ASSERT_NO_THROW(say_hello(first, hello()));
+    {
+        Client second("127.0.0.1", h.server.port());
+        EXPECT_TRUE(expect_error(second, ErrorCode::busy));
+    }
+    ASSERT_TRUE(first.send(Ping{77}));
+    bool pong = false;
+    for (int i = 0; i < 20 && !pong; ++i)
+        if (auto m = first.receive(100ms); m && std::holds_alternative<Pong>(*m)) pong = std::get<Pong>(*m).client_ticks == 77;
+    EXPECT_TRUE(pong);
+    EXPECT_EQ(h.server.stats().rejected_busy, 1u);
+}
+
+nlohmann::json play(Harness& h, const sim::Scenario& sc, SimulatedHeadsetOptions o = {}) {
+    const sim::Simulator simulator(shared().mesh, *shared().camera, sc);
+    o.port = h.server.port();
+    const SimulatedSession s = run_simulated_headset(simulator, shared().model, *shared().camera, shared().camera, o);
+    for (const auto& e : s.errors) ADD_FAILURE() << "server ERROR " << error_code_name(e.code) << ": " << e.text;
+    return nlohmann::json::parse(session_report_json(s.frames, s.context));
+}
+
+TEST(Server, SimulatedHeadsetRegistersAndTracksOverLoopback) {
+    Harness h;
+    sim::Scenario sc = sim::make_scenario(shared().mesh);  // skin: 6 mm range bias, corrected from tool points
+    sc.frames = 90;
+    const auto r = play(h, sc);
+    EXPECT_GE(r["frames"]["processed"].get<int>(), 85);
+    EXPECT_EQ(r["registration"]["first_tracking_frame"].get<int>(), 0);
+    EXPECT_LT(r["registration"]["translation_error_mm"].get<double>(), 1.5);
+    EXPECT_LT(r["registration"]["rotation_error_deg"].get<double>(), 1.0);
+    const auto& t = r["tracking"];
+    EXPECT_GE(t["tracked_frames"].get<int>(), 85);
+    EXPECT_LT(t["translation_error_mm"]["median"].get<double>(), 1.0);
+    EXPECT_LT(t["rotation_error_deg"]["median"].get<double>(), 0.5);
+    EXPECT_EQ(t["wrong_but_tracking"].get<int>(), 0);
+    EXPECT_EQ(t["lost_frames"].get<int>(), 0);
+}
+
+TEST(Server, FullOcclusionIsLostAtOnceAndFoundAgain) {
+    Harness h;
+    sim::Scenario sc = sim::make_scenario(shared().mesh);
+    sc.frames = 135;
+    const Vec3 centre = sc.T_world_model(0.0) * bounding_box(shared().model.points).center();
+    sim::Occluder drape;  // a drape held over the whole anatomy from 1.0 s to 1.8 s
+    drape.center_mm = centre + Vec3(0, -60, 110);
+    drape.radii_mm = Vec3(220, 120, 15);
+    drape.material = "drape";
+    drape.appear_s = 1.0;
+    drape.disappear_s = 1.8;
+    sc.occluders.push_back(drape);
+    const auto r = play(h, sc);
+    ASSERT_EQ(r["occlusions"].size(), 1u) << r.dump(2);
+    const auto& o = r["occlusions"][0];
+    ASSERT_FALSE(o["lost_after_frames"].is_null());
+    EXPECT_LE(o["lost_after_frames"].get<int>(), 3);
+    ASSERT_FALSE(o["tracking_again_after_s"].is_null());
+    EXPECT_LE(o["tracking_again_after_s"].get<double>(), 1.0);
+    EXPECT_EQ(r["tracking"]["wrong_but_tracking"].get<int>(), 0);
+    EXPECT_GE(r["tracking"]["recoveries"].get<int>(), 1);
+}
+
+TEST(Server, RecordingReplaysToTheServedPoses) {
+    test::TempDir dir;
+    const auto rec = dir / "served.ereg";
+    sim::Scenario sc = sim::make_scenario(shared().mesh);
+    sc.frames = 60;
+    std::map<std::uint64_t, PoseMessage> served;
+    {
+        Harness h(fast_config(), rec);
+        const sim::Simulator simulator(shared().mesh, *shared().camera, sc);
+        SimulatedHeadsetOptions o;
+        o.port = h.server.port();
+        const auto s = run_simulated_headset(simulator, shared().model, *shared().camera, shared().camera, o);
+        for (const auto& f : s.frames)
+            if (f.answered) {
+                PoseMessage p;
+                p.state = f.state;
+                p.flags = f.pose_valid ? pose_flags::kPoseValid : 0;
+                p.T_camera_model = f.T_camera_model;
+                served[f.sequence] = p;
+            }
+    }  // the server stops and closes the recording
+    ASSERT_GE(served.size(), 55u);
+
+    RecordingReader reader(rec);
+    EXPECT_FALSE(reader.damage().any());
+    std::shared_ptr<const CameraModel> camera(&reader.camera(), [](const CameraModel*) {});
+    TrackingPipeline pipeline(shared().model, camera);
+    SessionProcessor processor(pipeline);
+    const auto events = read_events(rec);
+    EXPECT_GE(events.size(), 3u);  // session start, ROI, tool points
+    std::size_t next = 0, index = 0, compared = 0;
+    while (auto f = reader.next()) {
+        for (; next < events.size() && events[next].before_frame <= index; ++next) processor.apply(events[next].event);
+        ++index;
+        if (f->server_dropped) {
+            EXPECT_EQ(served.count(f->frame.sequence), 0u);
+            continue;
+        }
+        const FrameResult r = processor.process(f->frame);
+        const auto it = served.find(r.frame_sequence);
+        ASSERT_NE(it, served.end()) << "frame " << r.frame_sequence << " processed in replay, not served";
+        EXPECT_EQ(r.state, it->second.state) << "frame " << r.frame_sequence;
+        EXPECT_EQ(r.pose_valid, (it->second.flags & pose_flags::kPoseValid) != 0);
+        EXPECT_LT((r.T_camera_model.matrix() - it->second.T_camera_model.matrix()).cwiseAbs().maxCoeff(), 1e-9)
+            << "frame " << r.frame_sequence;
+        ++compared;
+    }
+    EXPECT_EQ(index, 60u);  // every frame the headset sent is in the recording
+    EXPECT_EQ(compared, served.size());
+}
+
+}  // namespace
+}  // namespace easyreg::net
