@@ -17,7 +17,10 @@ namespace easyreg::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop = true; }
+extern "C" void on_signal(int sig) {
+    g_stop = true;
+    std::signal(sig, SIG_DFL);  // a second Ctrl-C ends a shutdown that hangs
+}
 
 struct ServeArgs {
     std::string model, bind = "127.0.0.1", token, camera, correction, record, config;

@@ -209,6 +209,11 @@ TEST(Protocol, MalformedPayloadsAreNamed) {
     } catch (const ProtocolError& e) {
         EXPECT_EQ(e.code(), ErrorCode::too_large);
     }
+    // HELLO with a pinhole camera block of 65535 x 65535 pixels: refused before any model is
+    // built for it (it would allocate per pixel).
+    std::vector<std::uint8_t> hello = {0, 0, 0, 0, 0, 0, 1, 77, 0, 0, 0, 2, 0xFF, 0xFF, 0xFF, 0xFF};
+    hello.resize(7 + 4 + 77, 0);
+    EXPECT_EQ(decode_error(with_payload(0x01, hello)), ErrorCode::malformed);
     // HELLO whose token length runs past the message.
     EXPECT_EQ(decode_error(with_payload(0x01, {0xFF, 0x03, 'a'})), ErrorCode::malformed);
 }

@@ -105,7 +105,9 @@ void expect_serving(Harness& h, std::uint64_t sequence = 1000) {
     while (std::chrono::steady_clock::now() < deadline) {
         const auto m = c.receive(200ms);
         if (m && std::holds_alternative<PoseMessage>(*m)) {
-            EXPECT_EQ(std::get<PoseMessage>(*m).frame_sequence, sequence);
+            const auto& p = std::get<PoseMessage>(*m);
+            EXPECT_EQ(p.frame_sequence, sequence);
+            EXPECT_NE(p.reason, PoseReason::paused) << "a new session inherited the last one's pause";
             return;
         }
     }
@@ -175,6 +177,19 @@ TEST(Server, SilentConnectionsTimeOut) {
     expect_serving(h);
 }
 
+TEST(Server, ConnectionsWithoutHelloDoNotHoldTheSession) {
+    Harness h;
+    Client silent("127.0.0.1", h.server.port());
+    std::this_thread::sleep_for(100ms);
+    Client headset("127.0.0.1", h.server.port());
+    EXPECT_NO_THROW(say_hello(headset, hello()));
+    ASSERT_TRUE(headset.send(CommandMessage{Command::pause}));
+    std::this_thread::sleep_for(200ms);
+    headset.close();  // paused, then gone: the next session must not start paused
+    std::this_thread::sleep_for(200ms);
+    expect_serving(h);
+}
+
 TEST(Server, DisconnectMidFrameThenReconnect) {
     Harness h;
     {
@@ -241,7 +256,9 @@ TEST(Server, SecondClientGetsBusyWhileTheFirstKeepsItsSession) {
     Client first("127.0.0.1", h.server.port());
     ASSERT_NO_THROW(say_hello(first, hello()));
     {
+        Client silent("127.0.0.1", h.server.port());  // connected, no HELLO: holds nothing
         Client second("127.0.0.1", h.server.port());
+        ASSERT_TRUE(second.send(hello()));
         EXPECT_TRUE(expect_error(second, ErrorCode::busy));
     }
     ASSERT_TRUE(first.send(Ping{77}));

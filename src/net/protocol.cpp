@@ -182,6 +182,16 @@ Hello read_hello(ByteReader& r) {
         if (n > kMaxCameraBlock || n > r.remaining()) malformed("HELLO camera block length " + std::to_string(n) + " exceeds the message");
         std::vector<std::uint8_t> block(n);
         r.get_bytes(block.data(), n, "HELLO camera block");
+        // Check the block's own size fields before the camera models allocate per pixel.
+        if (n < 5) malformed("HELLO camera block of " + std::to_string(n) + " bytes");
+        std::uint16_t w = 0, h = 0;
+        std::memcpy(&w, block.data() + 1, 2);
+        std::memcpy(&h, block.data() + 3, 2);
+        if (w < 2 || h < 2 || w > kMaxFrameSide || h > kMaxFrameSide)
+            malformed("HELLO camera of " + std::to_string(w) + "x" + std::to_string(h) + " pixels (each side 2 to 1024)");
+        if (block[0] == 1 && n != 5 + 12ull * w * h)
+            malformed("HELLO unit-ray table of " + std::to_string(w) + "x" + std::to_string(h) + " needs " +
+                      std::to_string(5 + 12ull * w * h) + " bytes, the block has " + std::to_string(n));
         try {
             std::size_t used = 0;
             m.camera = deserialize_camera(block.data(), block.size(), "HELLO camera block", &used);

@@ -42,7 +42,7 @@ struct Session {
     bool hello_done = false;
     int frame_width = 0, frame_height = 0;  // the camera this session's frames must match
     Clock::time_point connected = Clock::now(), last_rx = Clock::now();
-    std::size_t pending_at_last_rx = 0;
+    Clock::time_point message_started = Clock::now();  // first byte of the message in progress
 };
 
 bool send_message(Session& s, const Message& m, std::chrono::milliseconds timeout) {
@@ -133,35 +133,53 @@ struct Server::Impl {
     }
 
     // ---- network thread --------------------------------------------------------------------
+    // Owned by the network thread: connections that have not said HELLO yet (they do not hold
+    // the session slot, so a silent or unauthenticated peer never locks the headset out), and
+    // closed connections draining their unread bytes so the ERROR before the close is not
+    // destroyed by a TCP reset.
+    std::vector<std::shared_ptr<Session>> pending;
+    struct Lingering {
+        Fd fd;
+        Clock::time_point until;
+    };
+    std::vector<Lingering> lingering;
+    static constexpr std::size_t kMaxPending = 4;
 
-    void close_session(const std::string& why) {
-        std::shared_ptr<Session> s;
-        {
-            std::lock_guard lock(session_mutex);
-            s.swap(session);
-        }
-        if (!s) return;
-        {
-            std::lock_guard lock(s->send_mutex);
-            s->open = false;
-            ::shutdown(s->fd.get(), SHUT_RDWR);
-            s->fd.reset();
-        }
-        spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
+    void linger_close(Session& s) {
+        std::lock_guard lock(s.send_mutex);
+        s.open = false;
+        if (!s.fd.valid()) return;
+        ::shutdown(s.fd.get(), SHUT_WR);
+        lingering.push_back({std::move(s.fd), Clock::now() + std::chrono::seconds(1)});
     }
 
-    void fail_session(ErrorCode code, const std::string& text) {
-        if (auto s = current_session()) {
-            spdlog::warn("session {} ({}): {} - {}", s->id, s->peer, error_code_name(code), text);
-            send_message(*s, ErrorMessage{code, text}, std::chrono::milliseconds(200));
+    /// Closes `s` (the session or a pending connection) after its last message.
+    void close_connection(const std::shared_ptr<Session>& s, const std::string& why) {
+        bool was_session = false;
+        {
+            std::lock_guard lock(session_mutex);
+            if (session == s) {
+                session.reset();
+                was_session = true;
+            }
         }
+        pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
+        linger_close(*s);
+        if (was_session) spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
+        else spdlog::info("connection {} ({}) closed: {}", s->id, s->peer, why);
+    }
+
+    void fail(const std::shared_ptr<Session>& s, ErrorCode code, const std::string& text) {
+        spdlog::warn("connection {} ({}): ERROR {} - {}", s->id, s->peer, error_code_name(code), text);
+        send_message(*s, ErrorMessage{code, text}, std::chrono::milliseconds(200));
         {
             std::lock_guard lock(stats_mutex);
             if (code == ErrorCode::timeout) ++stats.timeouts;
             else if (code == ErrorCode::auth_failed) ++stats.rejected_auth;
+            else if (code == ErrorCode::busy) ++stats.rejected_busy;
             else ++stats.protocol_errors;
         }
-        close_session(std::string("ERROR ") + error_code_name(code));
+        close_connection(s, std::string("ERROR ") + error_code_name(code));
     }
 
     void enqueue(QueueItem item) {
@@ -169,9 +187,12 @@ struct Server::Impl {
             std::lock_guard lock(queue_mutex);
             if (std::holds_alternative<QueuedFrame>(item)) {
                 if (queued_frames >= config.queue_frames) {
-                    // Processing has stalled for longer than the queue holds: drop the oldest.
+                    // Processing has stalled for longer than the queue holds: drop the oldest
+                    // (not recorded; it shows as a sequence gap in `inspect`).
                     auto it = std::find_if(queue.begin(), queue.end(),
                                            [](const QueueItem& q) { return std::holds_alternative<QueuedFrame>(q); });
+                    spdlog::warn("frame queue full: frame {} dropped unprocessed and unrecorded",
+                                 std::get<QueuedFrame>(*it).frame.sequence);
                     queue.erase(it);
                     --queued_frames;
                     std::lock_guard s(stats_mutex);
@@ -184,31 +205,41 @@ struct Server::Impl {
         queue_cv.notify_one();
     }
 
-    void handle_hello(Session& s, Hello&& h) {
-        if (s.hello_done) throw ProtocolError(ErrorCode::unexpected_message, "a second HELLO in one session");
+    /// A pending connection's HELLO: authenticate, then take the session slot if it is free.
+    void handle_hello(const std::shared_ptr<Session>& s, Hello&& h) {
         if (!config.token.empty() && !detail::constant_time_equal(h.token, config.token))
             throw ProtocolError(ErrorCode::auth_failed, "wrong or missing token");
         if (!h.camera && !config.server_has_camera)
             throw ProtocolError(ErrorCode::no_camera, "the server has no camera model (serve --camera) and HELLO carried none");
-        s.hello_done = true;
-        s.frame_width = h.camera ? h.camera->width() : config.camera_width;
-        s.frame_height = h.camera ? h.camera->height() : config.camera_height;
+        if (current_session()) throw ProtocolError(ErrorCode::busy, "another headset session is active");
+        s->hello_done = true;
+        s->last_rx = Clock::now();
+        s->frame_width = h.camera ? h.camera->width() : config.camera_width;
+        s->frame_height = h.camera ? h.camera->height() : config.camera_height;
+        pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
+        {
+            std::lock_guard lock(session_mutex);
+            session = s;
+        }
         {
             std::lock_guard lock(stats_mutex);
             ++stats.sessions;
         }
-        spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s.id, s.peer, h.device, h.app,
+        spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, h.device, h.app,
                      h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
-        enqueue(QueuedEvent{SessionStart{h.camera, h.T_rig_camera}, s.id});
-        send_message(s, Welcome{"easyreg", config.model_name, config.model_points}, send_timeout());
+        enqueue(QueuedEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
+        send_message(*s, Welcome{"easyreg", config.model_name, config.model_points}, send_timeout());
     }
 
-    void handle(Session& s, Message&& m) {
+    void handle(const std::shared_ptr<Session>& sp, Message&& m) {
+        Session& s = *sp;
         const MessageType type = type_of(m);
+        if (s.hello_done && type == MessageType::hello)
+            throw ProtocolError(ErrorCode::unexpected_message, "a second HELLO in one session");
         if (!s.hello_done && type != MessageType::hello)
             throw ProtocolError(ErrorCode::unexpected_message, std::string(message_type_name(type)) + " before HELLO");
         switch (type) {
-            case MessageType::hello: return handle_hello(s, std::get<Hello>(std::move(m)));
+            case MessageType::hello: return handle_hello(sp, std::get<Hello>(std::move(m)));
             case MessageType::frame: {
                 const Frame& f = std::get<FrameMessage>(m).frame;
                 if (f.width != s.frame_width || f.height != s.frame_height)
@@ -240,64 +271,85 @@ struct Server::Impl {
             Fd fd(::accept4(listener.get(), reinterpret_cast<sockaddr*>(&addr), &len, SOCK_NONBLOCK | SOCK_CLOEXEC));
             if (!fd.valid()) return;
             detail::set_nodelay(fd.get());
-            const std::string peer = detail::peer_name(fd.get());
+            auto s = std::make_shared<Session>();
+            s->fd = std::move(fd);
+            s->id = next_session_id++;
+            s->peer = detail::peer_name(s->fd.get());
             {
                 std::lock_guard lock(stats_mutex);
                 ++stats.connections;
             }
-            if (current_session()) {
-                spdlog::warn("connection from {} refused: a headset session is active", peer);
-                Session other;
-                other.fd = std::move(fd);
-                send_message(other, ErrorMessage{ErrorCode::busy, "another headset session is active"},
-                             std::chrono::milliseconds(200));
-                ::shutdown(other.fd.get(), SHUT_RDWR);
-                std::lock_guard lock(stats_mutex);
-                ++stats.rejected_busy;
+            if (pending.size() >= kMaxPending) {
+                fail(s, ErrorCode::busy, "too many connections waiting to say HELLO");
                 continue;
             }
-            auto s = std::make_shared<Session>();
-            s->fd = std::move(fd);
-            s->id = next_session_id++;
-            s->peer = peer;
-            spdlog::info("session {}: connection from {}", s->id, peer);
-            std::lock_guard lock(session_mutex);
-            session = std::move(s);
+            spdlog::info("connection {} from {}", s->id, s->peer);
+            pending.push_back(std::move(s));
         }
     }
 
-    void read_session(Session& s) {
+    /// Reads what is there, up to a budget so one fast sender cannot keep the thread from
+    /// its timers, the listener and shutdown.
+    void read_connection(const std::shared_ptr<Session>& sp) {
+        Session& s = *sp;
         std::vector<std::uint8_t> buf(256 * 1024);
-        while (true) {
-            const ssize_t n = ::recv(s.fd.get(), buf.data(), buf.size(), 0);
+        std::size_t budget = 8u * 1024 * 1024;
+        while (budget > 0) {
+            const ssize_t n = ::recv(s.fd.get(), buf.data(), std::min(buf.size(), budget), 0);
             if (n > 0) {
+                budget -= static_cast<std::size_t>(n);
+                const bool was_idle = s.decoder.pending_bytes() == 0;
                 s.decoder.feed(buf.data(), static_cast<std::size_t>(n));
                 s.last_rx = Clock::now();
-                while (auto m = s.decoder.next()) handle(s, std::move(*m));
-                if (!s.open) return close_session("the headset stopped reading (send timed out)");
+                if (was_idle) s.message_started = s.last_rx;
+                while (auto m = s.decoder.next()) {
+                    handle(sp, std::move(*m));
+                    if (!s.fd.valid()) return;  // closed while handling (busy)
+                }
+                if (s.decoder.pending_bytes() > 0 && was_idle) s.message_started = s.last_rx;
+                // Only HELLO may start a connection: refuse anything else from its header.
+                if (!s.hello_done)
+                    if (auto h = s.decoder.pending_header(); h && h->type != MessageType::hello)
+                        throw ProtocolError(ErrorCode::unexpected_message, std::string(message_type_name(h->type)) + " before HELLO");
+                if (!s.open) return close_connection(sp, "the headset stopped reading (send timed out)");
                 continue;
             }
             if (n == 0) {
-                const std::size_t pending = s.decoder.pending_bytes();
-                return close_session(pending > 0 ? "disconnected mid-message (" + std::to_string(pending) + " bytes of it received)"
-                                                 : "disconnected");
+                const std::size_t left = s.decoder.pending_bytes();
+                return close_connection(sp, left > 0 ? "disconnected mid-message (" + std::to_string(left) + " bytes of it received)"
+                                                     : "disconnected");
             }
             if (errno == EINTR) continue;
             if (errno == EAGAIN || errno == EWOULDBLOCK) return;
-            return close_session(std::string("read failed: ") + std::strerror(errno));
+            return close_connection(sp, std::string("read failed: ") + std::strerror(errno));
         }
     }
 
-    void check_timeouts(Session& s) {
-        const double quiet = seconds_since(s.last_rx);
-        if (!s.hello_done && seconds_since(s.connected) > config.hello_timeout_s)
-            return fail_session(ErrorCode::timeout, "no HELLO within " + std::to_string(config.hello_timeout_s) + " s");
-        if (s.decoder.pending_bytes() > 0 && quiet > config.stall_timeout_s)
-            return fail_session(ErrorCode::timeout, "a message stalled: " + std::to_string(s.decoder.pending_bytes()) +
-                                                        " bytes of it arrived, then nothing for " +
-                                                        std::to_string(config.stall_timeout_s) + " s");
-        if (quiet > config.idle_timeout_s)
-            return fail_session(ErrorCode::timeout, "nothing received for " + std::to_string(config.idle_timeout_s) + " s");
+    void check_timeouts(const std::shared_ptr<Session>& s) {
+        if (!s->hello_done && seconds_since(s->connected) > config.hello_timeout_s)
+            return fail(s, ErrorCode::timeout, "no HELLO within " + std::to_string(config.hello_timeout_s) + " s");
+        // A message must arrive whole within the stall timeout of its first byte, so a peer
+        // trickling a byte now and then cannot hold a half-sent frame forever.
+        if (s->decoder.pending_bytes() > 0 && seconds_since(s->message_started) > config.stall_timeout_s)
+            return fail(s, ErrorCode::timeout, "a message stalled: " + std::to_string(s->decoder.pending_bytes()) +
+                                                   " bytes of it arrived in " + std::to_string(config.stall_timeout_s) + " s");
+        if (s->hello_done && seconds_since(s->last_rx) > config.idle_timeout_s)
+            return fail(s, ErrorCode::timeout, "nothing received for " + std::to_string(config.idle_timeout_s) + " s");
+    }
+
+    void drain_lingering(const std::vector<pollfd>& fds, std::size_t first) {
+        std::uint8_t sink[4096];
+        for (std::size_t i = 0; i < lingering.size(); ++i) {
+            const bool readable = first + i < fds.size() && (fds[first + i].revents & (POLLIN | POLLHUP | POLLERR));
+            bool done = Clock::now() > lingering[i].until;
+            if (readable && !done) {
+                const ssize_t n = ::recv(lingering[i].fd.get(), sink, sizeof sink, 0);
+                done = n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
+            }
+            if (done) lingering[i].fd.reset();
+        }
+        lingering.erase(std::remove_if(lingering.begin(), lingering.end(), [](const Lingering& l) { return !l.fd.valid(); }),
+                        lingering.end());
     }
 
     void status_tick() {
@@ -323,7 +375,7 @@ struct Server::Impl {
                  {"latency_ms_median", stats.latency_ms_median_last_s}, {"rmse_mm", stats.rmse_mm}};
         }
         auto s = current_session();
-        if (!s || !s->hello_done) return;
+        if (!s) return;
         spdlog::info("{:<9} in {:5.1f} fps  processed {:5.1f} fps  latency {:5.1f} ms  RMSE {:.2f} mm  dropped {}",
                      j["state"].get<std::string>(), j["input_fps"].get<double>(), j["processed_fps"].get<double>(),
                      j["latency_ms_median"].get<double>(), j["rmse_mm"].get<double>(), j["dropped_frames"].get<std::uint64_t>());
@@ -333,10 +385,13 @@ struct Server::Impl {
 
     void network_loop() {
         while (!stopping) {
-            auto s = current_session();
-            pollfd fds[3] = {{listener.get(), POLLIN, 0}, {wake_pipe[0], POLLIN, 0}, {-1, POLLIN, 0}};
-            if (s) fds[2].fd = s->fd.get();
-            ::poll(fds, s ? 3 : 2, 100);
+            std::vector<std::shared_ptr<Session>> conns = pending;
+            if (auto s = current_session()) conns.push_back(s);
+            std::vector<pollfd> fds = {{listener.get(), POLLIN, 0}, {wake_pipe[0], POLLIN, 0}};
+            for (const auto& c : conns) fds.push_back({c->fd.get(), POLLIN, 0});
+            const std::size_t first_lingering = fds.size();
+            for (const auto& l : lingering) fds.push_back({l.fd.get(), POLLIN, 0});
+            ::poll(fds.data(), fds.size(), 100);
             if (fds[1].revents & POLLIN) {
                 char drain[64];
                 while (::read(wake_pipe[0], drain, sizeof drain) > 0) {
@@ -344,24 +399,29 @@ struct Server::Impl {
             }
             if (stopping) break;
             if (fds[0].revents & POLLIN) accept_connections();
-            if (s) {
+            for (std::size_t i = 0; i < conns.size(); ++i) {
+                const auto& c = conns[i];
                 try {
-                    if (fds[2].revents & (POLLIN | POLLHUP | POLLERR)) read_session(*s);
-                    if (current_session() == s) check_timeouts(*s);
-                    if (current_session() == s && !s->open) close_session("the headset stopped reading (send timed out)");
+                    if (c->fd.valid() && (fds[2 + i].revents & (POLLIN | POLLHUP | POLLERR))) read_connection(c);
+                    if (c->fd.valid()) check_timeouts(c);
+                    if (c->fd.valid() && !c->open) close_connection(c, "the headset stopped reading (send timed out)");
                 } catch (const ProtocolError& e) {
-                    fail_session(e.code(), e.what());
+                    if (c->fd.valid()) fail(c, e.code(), e.what());
                 } catch (const std::exception& e) {  // never let one headset take the server down
-                    fail_session(ErrorCode::internal, std::string("internal error: ") + e.what());
+                    if (c->fd.valid()) fail(c, ErrorCode::internal, std::string("internal error: ") + e.what());
                 }
             }
+            drain_lingering(fds, first_lingering);
             status_tick();
         }
+        for (const auto& c : pending) linger_close(*c);
+        pending.clear();
         if (auto s = current_session()) {
             send_message(*s, ErrorMessage{ErrorCode::shutting_down, "the server is shutting down"},
                          std::chrono::milliseconds(200));
-            close_session("server shutting down");
+            close_connection(s, "server shutting down");
         }
+        lingering.clear();
         {
             std::lock_guard lock(queue_mutex);
             network_done = true;
@@ -397,11 +457,15 @@ struct Server::Impl {
                 try {
                     process_item(batch, i, newest, draining, batch_catch_up, catch_up);
                 } catch (const std::exception& e) {
-                    // A frame or event the pipeline cannot handle (or a recording write that
-                    // failed) is reported and the session goes on with the next one.
-                    spdlog::error("processing: {}", e.what());
-                    const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
-                    send_to(sid, StatusMessage{nlohmann::json{{"event", "error"}, {"message", e.what()}}.dump()});
+                    // A frame or event the pipeline cannot handle is reported and the session
+                    // goes on with the next one.
+                    try {
+                        spdlog::error("processing: {}", e.what());
+                        const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
+                        send_to(sid, StatusMessage{nlohmann::json{{"event", "error"}, {"message", e.what()}}.dump(
+                                         -1, ' ', false, nlohmann::json::error_handler_t::replace)});
+                    } catch (...) {
+                    }
                 }
             }
         }
@@ -417,6 +481,7 @@ struct Server::Impl {
         {
             {
                 if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
+                    if (std::holds_alternative<SessionStart>(e->event)) catch_up = false;
                     processor.apply(e->event);
                 } else {
                     auto& q = std::get<QueuedFrame>(batch[i]);

@@ -129,12 +129,11 @@ std::vector<RecordedEvent> read_events(const std::filesystem::path& recording) {
 }
 
 SessionProcessor::SessionProcessor(TrackingPipeline& pipeline, std::filesystem::path record, std::string metadata_json)
-    : pipeline_(pipeline), record_path_(std::move(record)), metadata_(std::move(metadata_json)) {
-    if (!record_path_.empty()) {
-        events_.open(events_path(record_path_), std::ios::trunc);
-        if (!events_) throw OutputError(events_path(record_path_).string() + ": cannot write");
-    }
-}
+    : pipeline_(pipeline),
+      record_path_(std::move(record)),
+      metadata_(std::move(metadata_json)),
+      server_camera_(pipeline.camera_ptr()),
+      server_correction_(pipeline.correction()) {}
 
 SessionProcessor::~SessionProcessor() {
     try {
@@ -144,8 +143,17 @@ SessionProcessor::~SessionProcessor() {
 }
 
 void SessionProcessor::record_event(const SessionEvent& event) {
+    if (record_path_.empty() || closed_) return;
+    // Until the first frame opens the recording, events wait here: an existing recording of
+    // the same name is never left beside a truncated events file.
+    pending_events_.push_back(json{{"before_frame", recorded_}, {"event", event_json(event)}}.dump());
+    flush_events();
+}
+
+void SessionProcessor::flush_events() {
     if (!events_.is_open()) return;
-    events_ << json{{"before_frame", recorded_}, {"event", event_json(event)}}.dump() << '\n';
+    for (const auto& line : pending_events_) events_ << line << '\n';
+    pending_events_.clear();
     events_.flush();
 }
 
@@ -153,8 +161,13 @@ void SessionProcessor::apply(const SessionEvent& event) {
     record_event(event);
     json status = {{"event", ""}};
     if (const auto* s = std::get_if<SessionStart>(&event)) {
-        if (s->camera) pipeline_.set_camera(s->camera);
+        // A new headset session starts clean: its own camera (or the server's), no region, the
+        // server's correction only, nothing pending from the last headset.
+        pipeline_.set_camera(s->camera ? s->camera : server_camera_);
         pipeline_.set_T_rig_camera(s->T_rig_camera.value_or(Pose::Identity()));
+        pipeline_.set_region(std::monostate{}, RegionFrame::camera);
+        pipeline_.set_correction(server_correction_);
+        pending_tool_points_.reset();
         pipeline_.reset();
         return;
     }
@@ -178,15 +191,28 @@ void SessionProcessor::apply(const SessionEvent& event) {
 }
 
 void SessionProcessor::record(const Frame& frame, bool dropped) {
-    if (record_path_.empty()) return;
-    if (!writer_) {
-        json meta = json::parse(metadata_, nullptr, false);
-        if (meta.is_discarded() || !meta.is_object()) meta = json::object();
-        meta["events"] = events_path(record_path_).filename().string();
-        writer_ = std::make_unique<RecordingWriter>(record_path_, pipeline_.camera(), meta.dump());
+    if (record_path_.empty() || closed_) return;
+    try {
+        if (!writer_) {
+            json meta = json::parse(metadata_, nullptr, false);
+            if (meta.is_discarded() || !meta.is_object()) meta = json::object();
+            meta["events"] = events_path(record_path_).filename().string();
+            writer_ = std::make_unique<RecordingWriter>(record_path_, pipeline_.camera(), meta.dump());
+            events_.open(events_path(record_path_), std::ios::trunc);
+            if (!events_) throw OutputError(events_path(record_path_).string() + ": cannot write");
+            flush_events();
+        }
+        writer_->append(frame, std::nullopt, dropped);
+        ++recorded_;
+    } catch (const OutputError& e) {
+        // A full disk must not stop tracking: recording ends, the session goes on, and the
+        // headset is told once.
+        closed_ = true;
+        writer_.reset();
+        if (events_.is_open()) events_.close();
+        status_.push_back(json{{"event", "error"}, {"message", std::string("recording stopped: ") + e.what()}}
+                              .dump(-1, ' ', false, json::error_handler_t::replace));
     }
-    writer_->append(frame, std::nullopt, dropped);
-    ++recorded_;
 }
 
 void SessionProcessor::fit_pending_tool_points(const Frame& frame) {
@@ -227,6 +253,7 @@ std::vector<std::string> SessionProcessor::take_status() {
 }
 
 void SessionProcessor::close() {
+    closed_ = true;
     if (writer_) {
         writer_->close();
         writer_.reset();

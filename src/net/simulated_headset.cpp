@@ -131,8 +131,9 @@ SimulatedSession run_simulated_headset(const sim::Simulator& simulator, const Po
             } else if (const auto* s = std::get_if<StatusMessage>(&*m)) {
                 out.status.push_back(s->json);
                 const auto j = nlohmann::json::parse(s->json, nullptr, false);
-                if (j.is_object() && j.value("event", "") == "registered" && !out.context.registration_ms)
-                    out.context.registration_ms = j.value("registration_ms", 0.0);
+                if (j.is_object() && j.contains("event") && j["event"] == "registered" && !out.context.registration_ms &&
+                    j.contains("registration_ms") && j["registration_ms"].is_number())
+                    out.context.registration_ms = j["registration_ms"].get<double>();
             } else if (const auto* e = std::get_if<ErrorMessage>(&*m)) {
                 out.errors.push_back(*e);
             }

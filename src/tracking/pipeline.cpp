@@ -86,6 +86,7 @@ void TrackingPipeline::reset() {
     velocity_.reset();
     failures_ = 0;
     register_requested_ = false;
+    paused_ = false;
 }
 
 void TrackingPipeline::request_registration() { register_requested_ = true; }
@@ -185,6 +186,8 @@ void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
                 v.angular_deg_s = a * v.angular_deg_s + (1 - a) * velocity_->angular_deg_s;
             }
             velocity_ = v;
+        } else {
+            velocity_.reset();  // after a gap the old motion says nothing about this one
         }
     }
     out.velocity = velocity_;
@@ -242,6 +245,7 @@ void TrackingPipeline::track(const Frame& frame, FrameResult& out) {
     ++failures_;
     ++counters_.lost;
     state_ = TrackingState::lost;
+    velocity_.reset();
     out.pose_valid = false;
 }
 
@@ -277,7 +281,9 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
         track(frame, out);
     }
     if (!out.pose_valid) out.T_camera_model = Pose::Identity();  // never hand out a rejected pose
-    out.state = out.pose_valid ? TrackingState::tracking : state_;
+    // Never TRACKING without this frame's pose (a paused frame, one the camera does not fit).
+    out.state = out.pose_valid ? TrackingState::tracking
+                : state_ == TrackingState::tracking ? TrackingState::lost : state_;
     out.processing_ms = ms_since(t0);
     return out;
 }

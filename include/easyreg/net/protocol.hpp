@@ -195,6 +195,8 @@ public:
     [[nodiscard]] std::optional<Message> next();
     /// Bytes of a message begun but not finished (a stalled or truncated sender).
     [[nodiscard]] std::size_t pending_bytes() const { return buffer_.size() - consumed_; }
+    /// The header of the message being received, once its 16 bytes are in (next() parses it).
+    [[nodiscard]] std::optional<Header> pending_header() const { return header_; }
     /// The sequence number of the last message returned.
     [[nodiscard]] std::uint32_t last_sequence() const { return last_sequence_; }
 

@@ -37,8 +37,9 @@ struct RecordedEvent {
 
 class SessionProcessor {
 public:
-    /// `record`: where to record (empty: no recording). The recording is opened at the first
-    /// frame, with the camera in use then.
+    /// `record`: where to record (empty: no recording). The recording and its events file are
+    /// opened at the first frame, with the camera in use then; if writing fails, recording
+    /// stops (a STATUS says so) and processing goes on.
     SessionProcessor(TrackingPipeline& pipeline, std::filesystem::path record = {}, std::string metadata_json = "{}");
     ~SessionProcessor();
 
@@ -57,12 +58,17 @@ private:
     void record(const Frame& frame, bool dropped);
     void record_event(const SessionEvent& event);
     void fit_pending_tool_points(const Frame& frame);
+    void flush_events();
 
     TrackingPipeline& pipeline_;
     std::filesystem::path record_path_;
     std::string metadata_;
     std::unique_ptr<RecordingWriter> writer_;
     std::ofstream events_;
+    std::vector<std::string> pending_events_;
+    bool closed_ = false;
+    std::shared_ptr<const CameraModel> server_camera_;   ///< what a session without its own table uses
+    std::optional<DepthCorrection> server_correction_;   ///< `serve --correction`, restored per session
     std::uint64_t recorded_ = 0;
     std::optional<ToolPointsMessage> pending_tool_points_;
     std::vector<std::string> status_;

@@ -93,6 +93,7 @@ public:
     /// The camera the frames come from (a headset may send its own table).
     void set_camera(std::shared_ptr<const CameraModel> camera);
     [[nodiscard]] const CameraModel& camera() const { return *camera_; }
+    [[nodiscard]] std::shared_ptr<const CameraModel> camera_ptr() const { return camera_; }
     void set_T_rig_camera(const Pose& T_rig_camera) { T_rig_camera_ = T_rig_camera; }
     /// The user's region; a world-frame region is carried into each frame's camera frame
     /// with its rig pose (frames without one use it as if camera-frame).
@@ -105,7 +106,7 @@ public:
     /// no rig pose, too few paired points).
     DepthCorrectionFit fit_correction(const Frame& frame, const std::vector<Vec3>& tool_points, RegionFrame points_frame);
 
-    void reset();                 ///< back to SEARCHING, forgetting every pose
+    void reset();                 ///< back to SEARCHING, forgetting every pose (and unpaused)
     void request_registration();  ///< register again on the next frame, even while tracking
     void set_paused(bool paused) { paused_ = paused; }
 
