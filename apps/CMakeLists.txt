@@ -13,6 +13,7 @@ add_executable(easyreg
   cmd_bench_icp_speed.cpp
   cmd_bench_tracking.cpp
   cmd_bench_solver.cpp
+  cmd_bench_session.cpp
   cmd_serve.cpp
   cmd_replay.cpp
   pipeline_config.cpp)

@@ -252,6 +252,7 @@ void register_bench(CLI::App& app) {
     register_bench_solver(*bench);
     register_bench_icp(*bench);
     register_bench_tracking(*bench);
+    register_bench_session(*bench);
 }
 
 }  // namespace easyreg::cli

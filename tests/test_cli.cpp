@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <csignal>
+#include <thread>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -285,6 +287,91 @@ TEST(Cli, ExitCodesMeanSomething) {
 
     r = run("prepare " + q(test::bundled_data("spine_lumbar_L1-L5_vhm.ply")) + " -o /nonexistent-dir/x.ply");
     EXPECT_EQ(r.code, 4) << r.out;
+}
+
+}  // namespace
+}  // namespace easyreg
+
+namespace easyreg {
+namespace {
+
+TEST(Cli, ServeAndSimulateConnectOverLoopbackThenReplay) {
+    test::TempDir dir;
+    const auto mesh = test::bundled_data("spine_lumbar_L1-L5_vhm.ply");
+    const auto log = dir / "serve.log";
+    const auto rec = dir / "served.ereg";
+    // The server in the background on a free port, stopping itself after 40 s at the latest.
+    const std::string serve = std::string(EASYREG_BINARY) + " serve --model " + q(mesh) + " --port 0 --max-seconds 40 --record " +
+                              q(rec) + " > " + q(log) + " 2>&1 & echo $!";
+    FILE* p = popen(serve.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    int pid = 0;
+    ASSERT_EQ(fscanf(p, "%d", &pid), 1);
+    pclose(p);
+    int port = 0;
+    for (int i = 0; i < 300 && port == 0; ++i) {
+        std::ifstream in(log);
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        const auto at = text.find("listening on 127.0.0.1:");
+        if (at != std::string::npos) port = std::atoi(text.c_str() + at + 23);
+        else std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_GT(port, 0) << "the server did not say where it listens";
+    auto r = run("simulate --model " + q(mesh) + " --frames 45 --connect 127.0.0.1:" + std::to_string(port) + " --json " +
+                 q(dir / "report.json"));
+    kill(pid, SIGINT);
+    for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream in(dir / "report.json");
+    const auto report = nlohmann::json::parse(in);
+    EXPECT_GE(report["tracking"]["tracked_frames"].get<int>(), 40);
+    EXPECT_LT(report["tracking"]["translation_error_mm"]["median"].get<double>(), 1.0);
+    EXPECT_EQ(report["tracking"]["wrong_but_tracking"].get<int>(), 0);
+    std::ifstream slog(log);
+    const std::string server_log((std::istreambuf_iterator<char>(slog)), std::istreambuf_iterator<char>());
+    EXPECT_NE(server_log.find("recording"), std::string::npos) << server_log;
+    EXPECT_NE(server_log.find("TRACKING"), std::string::npos) << server_log;  // the 1 Hz status line
+
+    // The served recording replays through the same pipeline.
+    r = run("replay " + q(rec) + " --model " + q(mesh) + " --poses " + q(dir / "poses.jsonl"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("replayed 45 frames"), std::string::npos) << r.out;
+    std::ifstream poses(dir / "poses.jsonl");
+    int tracking = 0, lines = 0;
+    for (std::string line; std::getline(poses, line); ++lines)
+        tracking += nlohmann::json::parse(line)["state"] == "TRACKING";
+    EXPECT_EQ(lines, 45);
+    EXPECT_GE(tracking, 40);
+}
+
+TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
+    test::TempDir dir;
+    const auto mesh = test::bundled_data("spine_lumbar_L1-L5_vhm.ply");
+    auto r = run("serve --model " + q(mesh) + " --bind 0.0.0.0 --port 0 --max-seconds 1");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("--token"), std::string::npos) << r.out;
+    {
+        std::ofstream(dir / "bad.json") << R"({"gate": {"max_rmse": 2}})";
+    }
+    r = run("serve --model " + q(mesh) + " --port 0 --max-seconds 1 --config " + q(dir / "bad.json"));
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("gate.max_rmse"), std::string::npos) << r.out;
+    r = run("simulate --model " + q(mesh) + " --frames 2");
+    EXPECT_EQ(r.code, 2) << r.out;
+    r = run("simulate --model " + q(mesh) + " --frames 2 --connect localhost");
+    EXPECT_EQ(r.code, 2) << r.out;
+    r = run("simulate --model " + q(mesh) + " --frames 2 --connect 127.0.0.1:1");  // nobody listens
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_NE(r.out.find("cannot connect"), std::string::npos) << r.out;
+    {
+        std::ofstream(dir / "cloud.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                            "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+    }
+    r = run("replay " + q(dir / "cloud.ply") + " --model " + q(mesh));
+    EXPECT_EQ(r.code, 3) << r.out;  // not a recording
+    r = run("serve --model " + q(dir / "cloud.ply") + " --port 0 --max-seconds 1");
+    EXPECT_EQ(r.code, 3) << r.out;  // a cloud without normals is not a model
+    EXPECT_NE(r.out.find("prepare"), std::string::npos) << r.out;
 }
 
 }  // namespace

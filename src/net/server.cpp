@@ -453,9 +453,14 @@ struct Server::Impl {
                 if (std::holds_alternative<QueuedFrame>(batch[i])) newest = i;
             const bool batch_catch_up = catch_up;
             catch_up = false;
+            std::size_t frames_in_batch = 0;
+            for (const auto& item : batch) frames_in_batch += std::holds_alternative<QueuedFrame>(item);
             for (std::size_t i = 0; i < batch.size(); ++i) {
                 try {
                     process_item(batch, i, newest, draining, batch_catch_up, catch_up);
+                    // Catching up: the frames that queued while the backlog was worked off are
+                    // taken in order too, until the queue is down to one frame at a time.
+                    if (batch_catch_up && frames_in_batch > 1 && !draining) catch_up = true;
                 } catch (const std::exception& e) {
                     // A frame or event the pipeline cannot handle is reported and the session
                     // goes on with the next one.

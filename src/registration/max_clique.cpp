@@ -63,9 +63,10 @@ namespace {
 
 class CliqueSearch {
 public:
-    CliqueSearch(const Graph& g, double budget_ms)
-        : g_(g), deadline_(std::chrono::steady_clock::now() +
-                           std::chrono::microseconds(static_cast<long long>(budget_ms * 1000))) {}
+    CliqueSearch(const Graph& g, double budget_ms, std::uint64_t node_budget)
+        : g_(g),
+          deadline_(std::chrono::steady_clock::now() + std::chrono::microseconds(static_cast<long long>(budget_ms * 1000))),
+          node_budget_(node_budget) {}
 
     std::vector<int> best;
     bool timed_out = false;
@@ -96,7 +97,9 @@ public:
 
 private:
     bool out_of_time() {
-        if ((++nodes_ & 255) == 0 && std::chrono::steady_clock::now() > deadline_) timed_out = true;
+        ++nodes_;
+        if (node_budget_ > 0 && nodes_ >= node_budget_) timed_out = true;
+        if ((nodes_ & 255) == 0 && std::chrono::steady_clock::now() > deadline_) timed_out = true;
         return timed_out;
     }
 
@@ -142,16 +145,17 @@ private:
 
     const Graph& g_;
     std::chrono::steady_clock::time_point deadline_;
+    std::uint64_t node_budget_ = 0;
     std::uint64_t nodes_ = 0;
 };
 
 }  // namespace
 
-MaxCliqueResult max_clique(const Graph& g, double time_budget_ms) {
+MaxCliqueResult max_clique(const Graph& g, double time_budget_ms, std::uint64_t node_budget) {
     MaxCliqueResult out;
     if (g.size() == 0) return out;
     const auto core = core_numbers(g);
-    CliqueSearch search(g, time_budget_ms);
+    CliqueSearch search(g, time_budget_ms, node_budget);
     search.greedy(core);
     search.exact(core);
     out.vertices = search.best;

@@ -100,7 +100,7 @@ TlsSolution solve_tls(const std::vector<Vec3>& src, const std::vector<Vec3>& dst
     out.scale = scale;
 
     auto t0 = Clock::now();
-    const MaxCliqueResult mc = max_clique(g, p.clique_time_budget_ms);
+    const MaxCliqueResult mc = max_clique(g, p.clique_time_budget_ms, p.clique_node_budget);
     out.timings.clique_ms = ms_since(t0);
     out.clique = mc.vertices;
     out.clique_exact = mc.exact;

@@ -29,12 +29,14 @@ private:
 
 struct MaxCliqueResult {
     std::vector<int> vertices;  ///< sorted ascending
-    bool exact = true;          ///< false when the time budget ended the search
+    bool exact = true;          ///< false when a budget ended the search
 };
 
 /// Core number of every vertex (the largest k such that it lies in the graph's k-core).
 [[nodiscard]] std::vector<int> core_numbers(const Graph& g);
 
-[[nodiscard]] MaxCliqueResult max_clique(const Graph& g, double time_budget_ms = 20.0);
+/// `node_budget` (0: none) also ends the search after that many branch-and-bound nodes: unlike
+/// the time budget it gives the same clique whatever else the machine is doing.
+[[nodiscard]] MaxCliqueResult max_clique(const Graph& g, double time_budget_ms = 20.0, std::uint64_t node_budget = 0);
 
 }  // namespace easyreg

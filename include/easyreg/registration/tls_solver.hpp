@@ -17,6 +17,7 @@ struct TlsSolverParams {
     bool estimate_scale = false;     ///< CT and sensor are both in mm: scale 1 unless asked
     double cbar2 = 1.0;              ///< TLS truncation (c² in the paper), in units of the bound
     double clique_time_budget_ms = 10.0;  ///< exact max-clique search, then its best so far
+    std::uint64_t clique_node_budget = 0; ///< also stop after this many search nodes (0: none); deterministic
     double gnc_factor = 1.4;         ///< GNC-TLS continuation: μ grows by this each iteration
     int gnc_max_iterations = 100;
     double gnc_cost_threshold = 1e-12;

@@ -37,6 +37,13 @@ struct QualityGateParams {
     double jump_slack_deg = 3.0;
 };
 
+inline GlobalRegistrationParams deterministic_global_params() {
+    GlobalRegistrationParams p;
+    p.solver.clique_node_budget = 20000;
+    p.solver.clique_time_budget_ms = 50.0;
+    return p;
+}
+
 struct PipelineParams {
     int registration_pixel_stride = 1;  ///< registration scene: every pixel of the region
     int tracking_pixel_stride = 2;      ///< tracking: every 2nd pixel (frame → cloud 1.8 vs 19 ms)
@@ -44,7 +51,10 @@ struct PipelineParams {
     IcpMethod tracking_method = IcpMethod::robust_point_to_plane;  ///< best tracking score (docs/icp.md)
     int lost_after_failures = 3;  ///< consecutive failed frames before global re-registration
     QualityGateParams gate;
-    GlobalRegistrationParams global;
+    /// Global registration as docs/registration.md, except that the clique search is bounded
+    /// by nodes (the same result whatever the load, so replay reproduces serve) with a 50 ms
+    /// wall-clock safety net.
+    GlobalRegistrationParams global = deterministic_global_params();
     double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
     double velocity_smoothing = 0.5;        ///< weight of the newest finite difference
     DepthCorrectionParams correction;       ///< fitting TOOL_POINTS against a frame

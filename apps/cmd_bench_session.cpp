@@ -1,0 +1,125 @@
+// easyreg bench session: the whole product path in one process — `serve`'s server on a free
+// loopback port and `simulate --connect`'s headset — run several times on a scenario, with
+// the medians over the runs of every session-report figure that has a target (docs/benchmarks.md).
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <iomanip>
+#include <map>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "bench_common.hpp"
+#include "cli_common.hpp"
+#include "easyreg/file_util.hpp"
+#include "easyreg/mesh_io.hpp"
+#include "easyreg/model_prep.hpp"
+#include "easyreg/net/server.hpp"
+#include "easyreg/net/simulated_headset.hpp"
+#include "easyreg/sim/scenario.hpp"
+
+namespace easyreg::cli {
+namespace {
+
+struct BenchSessionArgs {
+    std::string model, scenario, json;
+    int runs = 3, frames = -1;
+};
+
+/// The figures with targets, pulled out of one session report (null → NaN).
+std::map<std::string, double> key_figures(const nlohmann::json& r) {
+    auto num = [](const nlohmann::json& j) { return j.is_number() ? j.get<double>() : std::nan(""); };
+    const auto& t = r["tracking"];
+    std::map<std::string, double> k = {
+        {"first_tracking_s", num(r["registration"]["first_tracking_s"])},
+        {"registration_ms", num(r["registration"]["time_ms"])},
+        {"latency_median_ms", num(t["latency_ms"]["median"])},
+        {"latency_p99_ms", num(t["latency_ms"]["p99"])},
+        {"translation_median_mm", num(t["translation_error_mm"]["median"])},
+        {"rotation_median_deg", num(t["rotation_error_deg"]["median"])},
+        {"translation_p95_mm", num(t["translation_error_mm"]["p95"])},
+        {"dropped_frames", num(r["frames"]["dropped"])},
+        {"lost_frames", num(t["lost_frames"])},
+        {"wrong_but_tracking", num(t["wrong_but_tracking"])},
+    };
+    if (!r["occlusions"].empty()) {
+        k["lost_after_frames"] = num(r["occlusions"][0]["lost_after_frames"]);
+        k["tracking_again_after_s"] = num(r["occlusions"][0]["tracking_again_after_s"]);
+    }
+    return k;
+}
+
+int run_bench_session(const BenchSessionArgs& a) {
+    TriangleMesh mesh = read_mesh(a.model);
+    if (auto msg = implausible_units_message(bounding_box(mesh.vertices), LengthUnit::millimetre)) throw InputError(*msg);
+    orient_outward(mesh);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    std::shared_ptr<const CameraModel> camera = load_camera_or_default("");
+    sim::Scenario sc;
+    try {
+        const auto bytes = read_file_bytes(a.scenario);
+        sc = sim::parse_scenario_json(std::string(bytes.begin(), bytes.end()), mesh);
+    } catch (const std::invalid_argument& e) {
+        throw InputError(a.scenario + ": " + e.what());
+    }
+    if (a.frames > 0) sc.frames = a.frames;
+    const sim::Simulator simulator(mesh, *camera, sc);
+
+    TrackingPipeline pipeline(model, camera);
+    net::SessionProcessor processor(pipeline);
+    net::ServerConfig config;
+    config.port = 0;
+    config.model_points = static_cast<std::uint32_t>(model.size());
+    net::Server server(config, processor);
+    server.start();
+    spdlog::set_level(spdlog::level::warn);  // the server's status lines would drown the table
+
+    nlohmann::json out = {{"scenario", std::filesystem::path(a.scenario).filename().string()},
+                          {"model", std::filesystem::path(a.model).filename().string()},
+                          {"frames", sc.frames}, {"runs", nlohmann::json::array()}};
+    std::map<std::string, std::vector<double>> across;
+    for (int run = 0; run < a.runs; ++run) {
+        net::SimulatedHeadsetOptions o;
+        o.port = server.port();
+        o.seed = 7 + static_cast<std::uint64_t>(run);
+        const auto s = net::run_simulated_headset(simulator, model, *camera, camera, o);
+        const auto report = nlohmann::json::parse(net::session_report_json(s.frames, s.context));
+        out["runs"].push_back(report);
+        const auto k = key_figures(report);
+        std::cout << "run " << run + 1 << ":";
+        for (const auto& [name, v] : k) {
+            across[name].push_back(v);
+            std::cout << " " << name << "=" << std::setprecision(4) << v;
+        }
+        std::cout << "\n";
+    }
+    server.stop();
+    nlohmann::json med;
+    std::cout << "median over " << a.runs << " runs:\n";
+    for (const auto& [name, v] : across) {
+        med[name] = median(v);
+        std::cout << "  " << std::left << std::setw(24) << name << std::setprecision(4) << median(v) << "\n";
+    }
+    out["median"] = med;
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    return kOk;
+}
+
+}  // namespace
+
+void register_bench_session(CLI::App& bench) {
+    auto args = std::make_shared<BenchSessionArgs>();
+    args->model = (bundled_data_dir() / "spine_lumbar_L1-L5_vhm.ply").string();
+    args->scenario = (bundled_data_dir() / "scenarios" / "moving.json").string();
+    auto* cmd = bench.add_subcommand("session", "serve + a simulated headset over loopback, several runs: latency, "
+                                                "accuracy, losses (docs/benchmarks.md, \"Session report\")");
+    cmd->add_option("--model", args->model, "anatomy mesh in mm")->capture_default_str()->check(CLI::ExistingFile);
+    cmd->add_option("--scenario", args->scenario, "scenario JSON (docs/simulator.md)")->capture_default_str()
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--runs", args->runs, "sessions to play")->capture_default_str()->check(CLI::Range(1, 100));
+    cmd->add_option("--frames", args->frames, "frames per session (overrides the scenario)")->check(CLI::Range(1, 1000000));
+    cmd->add_option("--json", args->json, "write every run's report and the medians");
+    cmd->callback([args] { run_guarded("bench session", [&] { return run_bench_session(*args); }); });
+}
+
+}  // namespace easyreg::cli
