@@ -330,7 +330,8 @@ TEST(Cli, ServeAndSimulateConnectOverLoopbackThenReplay) {
     std::ifstream slog(log);
     const std::string server_log((std::istreambuf_iterator<char>(slog)), std::istreambuf_iterator<char>());
     EXPECT_NE(server_log.find("recording"), std::string::npos) << server_log;
-    EXPECT_NE(server_log.find("TRACKING"), std::string::npos) << server_log;  // the 1 Hz status line
+    EXPECT_NE(server_log.find(" fps  processed "), std::string::npos) << server_log;  // the 1 Hz status line
+    EXPECT_NE(server_log.find("frames received 45,"), std::string::npos) << server_log;  // the closing summary
 
     // The served recording replays through the same pipeline.
     r = run("replay " + q(rec) + " --model " + q(mesh) + " --poses " + q(dir / "poses.jsonl"));

@@ -8,6 +8,8 @@
 #include <type_traits>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "easyreg/mesh_io.hpp"  // InputError
 
 namespace easyreg::detail {
@@ -65,5 +67,19 @@ private:
 };
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t n, std::uint32_t crc = 0);
+
+/// A pose as recordings and the wire protocol carry it: rows 0-2 of the 4x4 matrix, 12 f64,
+/// row-major, mm.
+inline void put_pose_rows(ByteWriter& w, const Eigen::Isometry3d& T) {
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) w.put(T.matrix()(r, c));
+}
+
+inline Eigen::Isometry3d get_pose_rows(ByteReader& r, const char* what) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 4; ++c) T.matrix()(i, c) = r.get<double>(what);
+    return T;
+}
 
 }  // namespace easyreg::detail

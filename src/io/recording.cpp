@@ -18,17 +18,8 @@ constexpr std::uint8_t kHasTruth = 1u << 1;
 constexpr std::uint8_t kServerDropped = 1u << 2;
 constexpr std::uint32_t kMaxHeader = 64u * 1024 * 1024;
 
-void put_pose(detail::ByteWriter& w, const Pose& T) {
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) w.put(T.matrix()(r, c));
-}
-
-Pose get_pose(detail::ByteReader& r, const char* what) {
-    Pose T = Pose::Identity();
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 4; ++c) T.matrix()(i, c) = r.get<double>(what);
-    return T;
-}
+void put_pose(detail::ByteWriter& w, const Pose& T) { detail::put_pose_rows(w, T); }
+Pose get_pose(detail::ByteReader& r, const char* what) { return detail::get_pose_rows(r, what); }
 
 }  // namespace
 

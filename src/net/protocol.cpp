@@ -36,15 +36,11 @@ std::string get_string(ByteReader& r, const char* what) {
 }
 
 // Poses travel as rows 0-2 of the 4x4 matrix (12 f64, row-major, mm), as in recordings.
-void put_pose(ByteWriter& w, const Pose& T) {
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) w.put(T.matrix()(r, c));
-}
+void put_pose(ByteWriter& w, const Pose& T) { detail::put_pose_rows(w, T); }
 
+/// A pose from the wire must be rigid: anything else would be applied to the anatomy as is.
 Pose get_pose(ByteReader& r, const char* what) {
-    Pose T = Pose::Identity();
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 4; ++c) T.matrix()(i, c) = r.get<double>(what);
+    const Pose T = detail::get_pose_rows(r, what);
     if (!T.matrix().allFinite()) malformed(std::string(what) + " has non-finite entries");
     const Eigen::Matrix3d RtR = T.linear().transpose() * T.linear();
     if ((RtR - Eigen::Matrix3d::Identity()).norm() > 1e-3 || T.linear().determinant() < 0.0)
