@@ -48,6 +48,7 @@ public:
         return value;
     }
     void get_bytes(void* out, std::size_t n, const char* what) {
+        if (n == 0) return;  // memcpy from or to a null pointer is undefined even for 0 bytes
         if (n > size_ - pos_)
             throw InputError(context_ + ": truncated while reading " + what + " (needs " +
                              std::to_string(n) + " bytes at offset " + std::to_string(pos_) +
