@@ -152,3 +152,136 @@ TEST(Intrinsics, YamlRoundTripsIntoACameraModel) {
 
 }  // namespace
 }  // namespace easyreg
+
+// ---- Simulated AHAT reflectivity frames of a chessboard, through the real unit-ray table ----
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "easyreg/camera_io.hpp"
+#include "easyreg/image.hpp"
+#include "easyreg/recording.hpp"
+#include "easyreg/rigid_fit.hpp"
+#include "easyreg/sim/simulator.hpp"
+
+namespace easyreg {
+namespace {
+
+/// Frames of a 10 x 7-square, 30 mm board held in front of the AHAT camera at `poses` poses
+/// (tilted up to ±35°, 280–420 mm away, spread over the central field), rendered with the
+/// full sensor model. The camera sits at the world origin; nothing else is in view.
+std::vector<Frame> board_frames(int poses, std::uint64_t seed, const CameraModel& camera = test::ahat_camera()) {
+    const TriangleMesh far_away = test::square_mesh(1.0);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> tilt(-35.0, 35.0), spin(-20.0, 20.0), dist(380.0, 480.0), shift(-0.12, 0.12);
+    std::vector<Frame> frames;
+    for (int k = 0; k < poses; ++k) {
+        sim::Scenario sc;
+        sc.frames = 1;
+        sc.seed = seed + static_cast<std::uint64_t>(k);
+        sc.table.enabled = false;
+        sc.T_world_model_base = Pose::Identity();
+        sc.T_world_model_base.translation() = Vec3(0, 0, -5000);  // the "anatomy" is behind the camera
+        sim::Board b;
+        const double d = dist(rng);
+        b.T_world_board.translation() = Vec3(shift(rng) * d, shift(rng) * d, d);
+        b.T_world_board.linear() = (Eigen::AngleAxisd(M_PI, Vec3::UnitX()) *  // printed side faces the camera
+                                    Eigen::AngleAxisd(tilt(rng) * M_PI / 180, Vec3::UnitX()) *
+                                    Eigen::AngleAxisd(tilt(rng) * M_PI / 180, Vec3::UnitY()) *
+                                    Eigen::AngleAxisd(spin(rng) * M_PI / 180, Vec3::UnitZ()))
+                                       .toRotationMatrix();
+        sc.boards.push_back(b);
+        const sim::Simulator simulator(far_away, camera, sc);
+        Frame f = simulator.render(0).frame;
+        f.sequence = static_cast<std::uint64_t>(k);
+        f.host_ticks = k * 222222;
+        frames.push_back(std::move(f));
+    }
+    return frames;
+}
+
+/// Angle (deg) between the fitted model's ray and the table's at pixels within `field_deg` of
+/// the optical axis (median, max), after the best rotation between the two camera frames: an
+/// intrinsic calibration fixes the camera frame only up to where it puts the optical axis, and
+/// the extrinsics that follow carry that rotation.
+std::pair<double, double> ray_error_deg(const CameraModel& fitted, double field_deg,
+                                        const CameraModel& table = test::ahat_camera()) {
+    std::vector<Vec3> a_rays, b_rays;
+    for (int v = 8; v < table.height(); v += 8)
+        for (int u = 8; u < table.width(); u += 8) {
+            const auto a = table.ray(u, v);
+            if (!a || std::acos(std::clamp(a->z(), -1.0, 1.0)) * 180 / M_PI > field_deg) continue;
+            const auto b = fitted.ray(u, v);
+            if (!b) return {180.0, 180.0};
+            a_rays.push_back(*a);
+            b_rays.push_back(*b);
+        }
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    for (std::size_t i = 0; i < a_rays.size(); ++i) H += b_rays[i] * a_rays[i].transpose();
+    const Eigen::Matrix3d R = rotation_from_cross_covariance(H);  // fitted frame -> table frame
+    std::vector<double> err;
+    for (std::size_t i = 0; i < a_rays.size(); ++i)
+        err.push_back(std::acos(std::clamp(a_rays[i].dot(R * b_rays[i]), -1.0, 1.0)) * 180 / M_PI);
+    std::sort(err.begin(), err.end());
+    return {err[err.size() / 2], err.back()};
+}
+
+TEST(SimulatedAhatChessboard, APinholeLensIsRecoveredFromItsReflectivityFrames) {
+    // A camera the pinhole model describes exactly: the simulated reflectivity frames, the
+    // detector and the calibration together must give its rays back.
+    PinholeIntrinsics k;
+    k.width = 512, k.height = 512, k.fx = 250, k.fy = 250, k.cx = 256, k.cy = 256;
+    k.distortion = {-0.2, 0.05, 0, 0, 0};
+    const PinholeCamera truth(k);
+    std::vector<GrayImage> images;
+    for (const auto& f : board_frames(24, 11, truth))
+        images.push_back(normalise_active_brightness(f.active_brightness, f.width, f.height, "board"));
+    IntrinsicsParams ip;
+    ip.eval_fraction = 0;
+    const auto r = calibrate_intrinsics(images, ChessboardSpec{9, 6, 30.0}, ip);
+    EXPECT_GE(r.calibration_images, 22);
+    EXPECT_NEAR(r.camera.fx, 250.0, 0.5);
+    EXPECT_NEAR(r.camera.cx, 256.0, 0.5);
+    EXPECT_LT(r.opencv_rms_px, 0.35);
+    const auto [median30, max30] = ray_error_deg(PinholeCamera(r.camera), 30.0, truth);
+    EXPECT_LT(median30, 0.02);
+    EXPECT_LT(max30, 0.1);
+}
+
+TEST(SimulatedAhatChessboard, IntrinsicsFromAnAhatRecordingThroughTheCli) {
+    test::TempDir dir;
+    const auto rec = dir / "board.ereg";
+    {
+        RecordingWriter w(rec, test::ahat_camera());
+        for (const auto& f : board_frames(24, 11)) w.append(f);
+        w.close();
+    }
+    // As a user calibrates the AHAT camera: a recording of the board, `calibrate intrinsics
+    // --recording`, the camera YAML that every --camera accepts.
+    const std::string cmd = std::string(EASYREG_BINARY) + " calibrate intrinsics --recording '" + rec.string() +
+                            "' --board 9x6 --square-mm 30 --eval-fraction 0.3 --json '" + (dir / "report.json").string() +
+                            "' -o '" + (dir / "ahat.yaml").string() + "' 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[4096];
+    while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+    ASSERT_EQ(pclose(p), 0) << out;
+    std::ifstream in(dir / "report.json");
+    const auto report = nlohmann::json::parse(in);
+    EXPECT_GE(report["calibration"]["images"].get<int>() + report["evaluation"]["images"].get<int>(), 22) << out;
+    EXPECT_LT(report["evaluation"]["mean_px"].get<double>(), 0.5) << out;
+    const auto fitted = load_camera(dir / "ahat.yaml");
+    const auto [median10, max10] = ray_error_deg(*fitted, 10.0);
+    const auto [median30, max30] = ray_error_deg(*fitted, 30.0);
+    std::cout << "pinhole fit of the AHAT table: within 10 deg median " << median10 << " max " << max10
+              << " deg; within 30 deg median " << median30 << " max " << max30 << " deg\n";
+    // The pinhole polynomial cannot follow AHAT's wide lens: good near the axis, not to 0.1 deg
+    // over 30 deg (docs/calibration.md; a fisheye model is the open part of this issue).
+    EXPECT_LT(median10, 0.25);
+    EXPECT_LT(median30, 1.0);
+}
+
+}  // namespace
+}  // namespace easyreg

@@ -50,7 +50,28 @@ std::optional<std::vector<Eigen::Vector2d>> detect_chessboard(const GrayImage& i
     if (!cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), c,
                                    cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
         return std::nullopt;
-    cv::cornerSubPix(m, c, cv::Size(11, 11), cv::Size(-1, -1),
+    // The refinement window must stay inside one square: a fixed 23-pixel window suits
+    // photographs, but the AHAT camera sees a 30 mm square at 450 mm as about 12 pixels, and a
+    // window reaching the next corners pulls every corner off by pixels.
+    std::vector<double> spacing;
+    for (int r = 0; r < board.rows; ++r)
+        for (int k = 0; k < board.cols; ++k) {
+            const auto& a = c[static_cast<std::size_t>(r * board.cols + k)];
+            if (k + 1 < board.cols) {
+                const auto& b = c[static_cast<std::size_t>(r * board.cols + k + 1)];
+                spacing.push_back(std::hypot(a.x - b.x, a.y - b.y));
+            }
+            if (r + 1 < board.rows) {
+                const auto& b = c[static_cast<std::size_t>((r + 1) * board.cols + k)];
+                spacing.push_back(std::hypot(a.x - b.x, a.y - b.y));
+            }
+        }
+    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+    const double median_spacing = spacing[spacing.size() / 2];
+    // OpenCV's usual 11-pixel half-window where squares are large (photographs), else about
+    // half a square.
+    const int half = median_spacing >= 26.0 ? 11 : std::clamp(static_cast<int>(median_spacing / 2) - 1, 2, 11);
+    cv::cornerSubPix(m, c, cv::Size(half, half), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01));
     std::vector<Eigen::Vector2d> out;
     for (const auto& q : c) out.emplace_back(q.x, q.y);

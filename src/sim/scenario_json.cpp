@@ -134,7 +134,7 @@ Scenario parse_scenario_json(const std::string& text, const TriangleMesh& mesh) 
         throw std::invalid_argument(std::string("scenario is not valid JSON: ") + e.what());
     }
     only_keys(j, "scenario", {"fps", "frames", "seed", "start_ticks", "anatomy", "view", "head",
-                              "table", "occluders", "sensor", "comment"});
+                              "table", "occluders", "boards", "sensor", "comment"});
     TableSpec table;
     if (j.contains("table")) {
         const auto& t = j.at("table");
@@ -210,6 +210,36 @@ Scenario parse_scenario_json(const std::string& text, const TriangleMesh& mesh) 
             (void)material_by_name(o.material);
             if ((o.radii_mm.array() <= 0).any()) throw std::invalid_argument(w + ".radii_mm must be positive");
             s.occluders.push_back(o);
+        }
+    }
+    if (j.contains("boards")) {
+        const auto& list = j.at("boards");
+        if (!list.is_array()) throw std::invalid_argument("boards: expected an array");
+        for (std::size_t i = 0; i < list.size(); ++i) {
+            const std::string w = "boards[" + std::to_string(i) + "]";
+            only_keys(list[i], w, {"center_mm", "rotation_deg", "squares", "square_mm", "albedo", "depth_bias_mm"});
+            Board b;
+            Vec3 centre = Vec3::Zero(), rot = Vec3::Zero();
+            read_vec(list[i], "center_mm", centre, w);
+            read_vec(list[i], "rotation_deg", rot, w);
+            b.T_world_board.translation() = centre;
+            if (rot.norm() > 0) b.T_world_board.linear() = Eigen::AngleAxisd(rot.norm() * M_PI / 180.0, rot.normalized()).toRotationMatrix();
+            if (list[i].contains("squares")) {
+                const auto sq = list[i].at("squares").get<std::vector<int>>();
+                if (sq.size() != 2 || sq[0] < 3 || sq[1] < 3) throw std::invalid_argument(w + ".squares: expected [x, y], each at least 3");
+                b.squares_x = sq[0];
+                b.squares_y = sq[1];
+            }
+            read(list[i], "square_mm", b.square_mm, w);
+            if (!(b.square_mm > 0)) throw std::invalid_argument(w + ".square_mm must be positive");
+            if (list[i].contains("albedo")) {
+                const auto al = list[i].at("albedo").get<std::vector<double>>();
+                if (al.size() != 2) throw std::invalid_argument(w + ".albedo: expected [light, dark]");
+                b.albedo_light = al[0];
+                b.albedo_dark = al[1];
+            }
+            read(list[i], "depth_bias_mm", b.depth_bias_mm, w);
+            s.boards.push_back(b);
         }
     }
     if (j.contains("sensor")) parse_sensor(j.at("sensor"), s.sensor);

@@ -31,6 +31,10 @@ Simulator::Simulator(const TriangleMesh& mesh, const CameraModel& camera, Scenar
     materials_.push_back(material_by_name(scenario_.anatomy_material));
     materials_.push_back(material_by_name(scenario_.table.material));
     for (const auto& o : scenario_.occluders) materials_.push_back(material_by_name(o.material));
+    for (const auto& b : scenario_.boards) {  // two materials per board: light, dark
+        materials_.push_back({"board_light", b.albedo_light, b.depth_bias_mm});
+        materials_.push_back({"board_dark", b.albedo_dark, b.depth_bias_mm});
+    }
 }
 
 Simulator::Hit Simulator::cast(const Vec3& ray_c, const Pose& T_model_camera,
@@ -68,6 +72,28 @@ Simulator::Hit Simulator::cast(const Vec3& ray_c, const Pose& T_model_camera,
             best.cos_incidence = std::abs(n.dot(d_w));
             best.material = static_cast<int>(2 + k);
         }
+    }
+    const int first_board = static_cast<int>(2 + scenario_.occluders.size());
+    for (std::size_t k = 0; k < scenario_.boards.size(); ++k) {
+        const Board& b = scenario_.boards[k];
+        const Pose T_board_world = b.T_world_board.inverse();
+        const Vec3 o_b = T_board_world * o_w, d_b = T_board_world.linear() * d_w;
+        if (std::abs(d_b.z()) < 1e-12) continue;
+        const double t = -o_b.z() / d_b.z();
+        if (!(t > 0 && t < best_t)) continue;
+        const Vec3 p = o_b + t * d_b;
+        const double hx = 0.5 * b.squares_x * b.square_mm, hy = 0.5 * b.squares_y * b.square_mm;
+        if (std::abs(p.x()) > hx + b.square_mm || std::abs(p.y()) > hy + b.square_mm) continue;
+        bool dark = false;
+        if (std::abs(p.x()) < hx && std::abs(p.y()) < hy) {
+            const auto i = static_cast<int>(std::floor((p.x() + hx) / b.square_mm));
+            const auto j = static_cast<int>(std::floor((p.y() + hy) / b.square_mm));
+            dark = (i + j) % 2 == 0;
+        }
+        best_t = t;
+        best.cos_incidence = std::abs(d_b.z());
+        best.material = first_board + 2 * static_cast<int>(k) + (dark ? 1 : 0);
+        best.backface = false;
     }
     if (best.material >= 0) best.range_mm = best_t;
     return best;

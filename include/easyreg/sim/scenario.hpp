@@ -51,6 +51,17 @@ struct Occluder {
     double disappear_s = 1e30;
 };
 
+/// A printed chessboard on a flat plate (calibration): `squares_x` × `squares_y` squares of
+/// `square_mm`, a light border of one square around them, the board's plane z = 0 of its own
+/// frame (centred at its origin), seen from either side.
+struct Board {
+    Pose T_world_board = Pose::Identity();
+    int squares_x = 10, squares_y = 7;   ///< 9 x 6 inner corners
+    double square_mm = 30.0;
+    double albedo_light = 0.85, albedo_dark = 0.06;  ///< paper and toner at 850 nm
+    double depth_bias_mm = 0.0;
+};
+
 struct Scenario {
     double fps = 45.0;                ///< AHAT streams 45 Hz; the device also drops to 5 Hz
     int frames = 45;
@@ -68,6 +79,7 @@ struct Scenario {
 
     TableSpec table;
     std::vector<Occluder> occluders;
+    std::vector<Board> boards;
     SensorModelParams sensor;
 
     [[nodiscard]] double time_s(int frame) const { return frame / fps; }
