@@ -199,14 +199,16 @@ std::vector<GrayImage> load_images(const IntrinsicsArgs& a) {
 
 int run_intrinsics(const IntrinsicsArgs& a) {
     if (a.images.empty() == a.recording.empty()) throw UsageError("give either --images or --recording");
-    if (a.camera_model != "pinhole")
-        throw UsageError("--camera-model " + a.camera_model + ": only pinhole is implemented so far");
+    if (a.camera_model != "pinhole" && a.camera_model != "fisheye")
+        throw UsageError("--camera-model " + a.camera_model + ": pinhole or fisheye");
     const ChessboardSpec board = parse_board(a.board, a.square_mm);
     const std::vector<GrayImage> images = load_images(a);
     IntrinsicsParams p;
     p.eval_fraction = a.eval_fraction;
     p.seed = a.seed;
     p.fix_aspect_ratio = a.fix_aspect_ratio;
+    p.fisheye = a.camera_model == "fisheye";
+    if (p.fisheye && a.fix_aspect_ratio) throw UsageError("--fix-aspect-ratio applies to the pinhole model only");
     auto bar = [](int done, int total) {
         const int w = 30, fill = total ? done * w / total : w;
         std::cerr << "\rcorners [" << std::string(fill, '#') << std::string(w - fill, ' ') << "] " << done << "/" << total
@@ -223,9 +225,14 @@ int run_intrinsics(const IntrinsicsArgs& a) {
     const auto& c = r.camera;
     std::cout << std::fixed << std::setprecision(3) << "fx " << c.fx << "  fy " << c.fy << "  cx " << c.cx << "  cy "
               << c.cy << "  (" << c.width << "x" << c.height << ")\n"
-              << "distortion k1 k2 p1 p2 k3: " << std::setprecision(5) << c.distortion[0] << " " << c.distortion[1]
-              << " " << c.distortion[2] << " " << c.distortion[3] << " " << c.distortion[4] << "\n"
-              << std::setprecision(3) << "reprojection RMSE per image: calibration " << r.calibration_mean_px << " ± "
+              << std::setprecision(5);
+    if (r.fisheye)
+        std::cout << "fisheye k1 k2 k3 k4: " << r.fisheye->k[0] << " " << r.fisheye->k[1] << " " << r.fisheye->k[2] << " "
+                  << r.fisheye->k[3] << "\n";
+    else
+        std::cout << "distortion k1 k2 p1 p2 k3: " << c.distortion[0] << " " << c.distortion[1] << " " << c.distortion[2]
+                  << " " << c.distortion[3] << " " << c.distortion[4] << "\n";
+    std::cout << std::setprecision(3) << "reprojection RMSE per image: calibration " << r.calibration_mean_px << " ± "
               << r.calibration_sd_px << " px (" << r.calibration_images << " images, OpenCV RMS " << r.opencv_rms_px
               << ")";
     if (r.evaluation_images > 0)
@@ -234,8 +241,11 @@ int run_intrinsics(const IntrinsicsArgs& a) {
     else
         std::cout << ", none held out";
     std::cout << "\n";
-    nlohmann::json rep = {{"camera", {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width},
-                                      {"height", c.height}, {"distortion", c.distortion}}},
+    nlohmann::json camera_json = {{"model", r.fisheye ? "fisheye" : "pinhole"}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx},
+                                  {"cy", c.cy}, {"width", c.width}, {"height", c.height}};
+    if (r.fisheye) camera_json["distortion"] = r.fisheye->k;
+    else camera_json["distortion"] = c.distortion;
+    nlohmann::json rep = {{"camera", camera_json},
                           {"opencv_rms_px", r.opencv_rms_px},
                           {"calibration", {{"images", r.calibration_images}, {"mean_px", r.calibration_mean_px},
                                            {"sd_px", r.calibration_sd_px}}},
@@ -254,9 +264,12 @@ int run_intrinsics(const IntrinsicsArgs& a) {
     // Three outputs, all or none: a later write that fails removes the earlier ones.
     std::vector<std::string> written;
     try {
-        save_camera_yaml(a.output, c, {{"reprojection_rmse_calibration_px", r.calibration_mean_px},
-                                       {"reprojection_rmse_evaluation_px", r.evaluation_mean_px},
-                                       {"square_mm", board.square_mm}});
+        const std::vector<std::pair<std::string, double>> extras = {
+            {"reprojection_rmse_calibration_px", r.calibration_mean_px},
+            {"reprojection_rmse_evaluation_px", r.evaluation_mean_px},
+            {"square_mm", board.square_mm}};
+        if (r.fisheye) save_camera_yaml(a.output, *r.fisheye, extras);
+        else save_camera_yaml(a.output, c, extras);
         written.push_back(a.output);
         save_corner_coverage_png(coverage, c.width, c.height, all_corners);
         written.push_back(coverage);
@@ -343,7 +356,8 @@ void register_calibrate(CLI::App& app) {
         ->check(CLI::Range(1, 100000));
     in->add_option("--board", ia->board, "inner corners COLSxROWS, e.g. 9x6")->required();
     in->add_option("--square-mm", ia->square_mm, "chessboard square size in mm")->required()->check(CLI::PositiveNumber);
-    in->add_option("--camera-model", ia->camera_model, "pinhole (fisheye: not yet)")->capture_default_str();
+    in->add_option("--camera-model", ia->camera_model, "pinhole, or fisheye for wide lenses (AHAT)")->capture_default_str()
+        ->check(CLI::IsMember({"pinhole", "fisheye"}));
     in->add_option("--eval-fraction", ia->eval_fraction, "share of board images held out for evaluation (0: none)")
         ->capture_default_str()->check(CLI::Range(0.0, 0.9));
     in->add_flag("--fix-aspect-ratio", ia->fix_aspect_ratio, "force fx = fy");

@@ -179,3 +179,64 @@ TEST(CameraIo, DamagedFilesAreRefusedWithTheReason) {
 
 }  // namespace
 }  // namespace easyreg
+
+#include "easyreg/image_io.hpp"
+
+namespace easyreg {
+namespace {
+
+FisheyeIntrinsics ahat_like_fisheye() {
+    FisheyeIntrinsics k;
+    k.width = 512, k.height = 512, k.fx = 247.5, k.fy = 247.2, k.cx = 261.3, k.cy = 257.9;
+    k.k = {0.02, -0.01, 0.004, -0.001};
+    return k;
+}
+
+TEST(Fisheye, ProjectInvertsRayOverTheWholeImage) {
+    const FisheyeCamera cam(ahat_like_fisheye());
+    int checked = 0;
+    for (double v = 0; v < 512; v += 7.3)
+        for (double u = 0; u < 512; u += 7.3) {
+            const auto r = cam.ray(u, v);
+            ASSERT_TRUE(r) << u << "," << v;  // this lens sees the whole sensor (about 120 deg)
+            EXPECT_NEAR(r->norm(), 1.0, 1e-12);
+            const auto uv = cam.project(*r * 400.0);
+            ASSERT_TRUE(uv);
+            EXPECT_LT((*uv - Pixel(u, v)).norm(), 1e-6);
+            ++checked;
+        }
+    EXPECT_GT(checked, 4000);
+    // Equidistant: a ray 50 deg off the axis lands about f·θ from the principal point.
+    const Vec3 off(std::sin(50 * M_PI / 180), 0, std::cos(50 * M_PI / 180));
+    const auto uv = cam.project(off);
+    ASSERT_TRUE(uv);
+    EXPECT_NEAR(uv->x() - 261.3, 247.5 * 50 * M_PI / 180, 247.5 * 0.02);
+    EXPECT_FALSE(cam.project(Vec3(0, 0, -1)).has_value());
+}
+
+TEST(Fisheye, YamlAndEcamRoundTrip) {
+    test::TempDir dir;
+    const FisheyeCamera cam(ahat_like_fisheye());
+    save_camera_yaml(dir / "f.yaml", cam.intrinsics());
+    save_camera_ecam(dir / "f.ecam", cam);
+    for (const auto& file : {dir / "f.yaml", dir / "f.ecam"}) {
+        const auto back = load_camera(file);
+        ASSERT_EQ(back->kind(), "fisheye") << file;
+        for (const auto& [u, v] : {std::pair{10.0, 20.0}, {256.0, 256.0}, {500.0, 300.0}})
+            EXPECT_LT((*back->ray(u, v) - *cam.ray(u, v)).norm(), 1e-12) << file;
+    }
+    std::ofstream(dir / "bad.yaml") << "%YAML:1.0\n---\nimage_width: 512\nimage_height: 512\ncamera_model: fisheye\n"
+                                       "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                                       "   data: [ 250., 0., 256., 0., 250., 256., 0., 0., 1. ]\n"
+                                       "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n   dt: d\n"
+                                       "   data: [ 0., 0., 0., 0., 0. ]\n";
+    try {
+        (void)load_camera(dir / "bad.yaml");
+        ADD_FAILURE() << "five coefficients accepted for a fisheye model";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("k1 k2 k3 k4"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace easyreg

@@ -249,7 +249,7 @@ TEST(Cli, CalibrateIntrinsicsOnOpenCvsPhotographs) {
     EXPECT_EQ(run("calibrate extrinsics --rgb " + q(dir / "cam.yaml") + " --ahat " + q(dir / "right.yaml") +
                   " --board 9x6 --square-mm 25 --pairs nocomma.jpg -o " + q(dir / "T2.json")).code, 2);
     EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9-6 --square-mm 25 -o x.yaml").code, 2);
-    EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9x6 --square-mm 25 --camera-model fisheye -o x.yaml").code, 2);
+    EXPECT_EQ(run("calibrate intrinsics --images" + files + " --board 9x6 --square-mm 25 --camera-model omnidir -o x.yaml").code, 2);
     const auto none = run("calibrate intrinsics --images " + q(data / "left01.jpg") + " --board 7x7 --square-mm 25 -o " +
                           q(dir / "x.yaml"));
     EXPECT_EQ(none.code, 3) << none.out;

@@ -106,4 +106,32 @@ private:
     double max_radius_ = 0.0;
 };
 
+/// OpenCV's fisheye (equidistant) model, pixels: a ray at angle θ from the axis lands at
+/// radius θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) on the normalised image plane. Wide
+/// lenses like AHAT's (about 120°) follow it where the pinhole polynomial cannot.
+struct FisheyeIntrinsics {
+    int width = 0;
+    int height = 0;
+    double fx = 0, fy = 0, cx = 0, cy = 0;
+    std::array<double, 4> k{};  ///< k1..k4
+};
+
+class FisheyeCamera final : public CameraModel {
+public:
+    explicit FisheyeCamera(const FisheyeIntrinsics& intrinsics);
+
+    [[nodiscard]] int width() const override { return k_.width; }
+    [[nodiscard]] int height() const override { return k_.height; }
+    [[nodiscard]] std::optional<Vec3> ray(double u, double v) const override;
+    [[nodiscard]] std::optional<Pixel> project(const Vec3& p_camera) const override;
+    [[nodiscard]] std::string kind() const override { return "fisheye"; }
+    [[nodiscard]] const FisheyeIntrinsics& intrinsics() const { return k_; }
+
+private:
+    [[nodiscard]] double distort(double theta, double* derivative) const;
+
+    FisheyeIntrinsics k_;
+    double max_theta_ = 0.0;  // largest angle before θ_d(θ) stops increasing
+};
+
 }  // namespace easyreg

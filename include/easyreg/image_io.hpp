@@ -2,6 +2,7 @@
 // Reading calibration photographs and writing the corner-coverage picture (PNG).
 #include <Eigen/Core>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "easyreg/camera_model.hpp"
@@ -24,5 +25,11 @@ void save_camera_yaml(const std::filesystem::path& path, const PinholeIntrinsics
 
 /// Reads a file written by save_camera_yaml (or OpenCV's own calibration sample output).
 [[nodiscard]] PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path);
+
+/// The fisheye form: camera_model "fisheye", four distortion coefficients k1..k4.
+void save_camera_yaml(const std::filesystem::path& path, const FisheyeIntrinsics& camera,
+                      const std::vector<std::pair<std::string, double>>& extras = {});
+/// Either model, as its camera_model key says (absent: pinhole).
+[[nodiscard]] std::unique_ptr<CameraModel> read_camera_model_yaml(const std::filesystem::path& path);
 
 }  // namespace easyreg

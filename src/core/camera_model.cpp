@@ -1,6 +1,7 @@
 #include "easyreg/camera_model.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -255,6 +256,60 @@ std::optional<Vec3> PinholeCamera::ray(double u, double v) const {
     if ((target - distort(xy, nullptr)).norm() > 1e-9 || xy.norm() > max_radius_)
         return std::nullopt;
     return Vec3(xy.x(), xy.y(), 1.0).normalized();
+}
+
+FisheyeCamera::FisheyeCamera(const FisheyeIntrinsics& k) : k_(k) {
+    if (k.width <= 0 || k.height <= 0 || !(k.fx > 0) || !(k.fy > 0))
+        throw std::invalid_argument("fisheye camera needs positive width, height, fx and fy");
+    max_theta_ = 0.999 * M_PI;
+    for (double t = 1e-3; t < 0.999 * M_PI; t += 1e-3) {
+        double d = 0.0;
+        (void)distort(t, &d);
+        if (d <= 0.0) {
+            max_theta_ = t;
+            break;
+        }
+    }
+    pixel_rays_.assign(static_cast<std::size_t>(k.width) * k.height, Eigen::Vector3f::Zero());
+    for (int v = 0; v < k.height; ++v)
+        for (int u = 0; u < k.width; ++u)
+            if (auto r = ray(u, v)) pixel_rays_[static_cast<std::size_t>(v) * k.width + u] = r->cast<float>();
+}
+
+double FisheyeCamera::distort(double t, double* derivative) const {
+    const auto& c = k_.k;
+    const double t2 = t * t;
+    if (derivative) *derivative = 1 + t2 * (3 * c[0] + t2 * (5 * c[1] + t2 * (7 * c[2] + t2 * 9 * c[3])));
+    return t * (1 + t2 * (c[0] + t2 * (c[1] + t2 * (c[2] + t2 * c[3]))));
+}
+
+std::optional<Pixel> FisheyeCamera::project(const Vec3& p) const {
+    const double r = std::hypot(p.x(), p.y());
+    const double theta = std::atan2(r, p.z());
+    if (theta > max_theta_ || p.norm() == 0.0) return std::nullopt;
+    const double td = distort(theta, nullptr);
+    const double s = r > 1e-12 ? td / r : 1.0 / p.z();
+    const Pixel uv(k_.fx * s * p.x() + k_.cx, k_.fy * s * p.y() + k_.cy);
+    if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() > k_.width - 0.5 || uv.y() > k_.height - 0.5) return std::nullopt;
+    return uv;
+}
+
+std::optional<Vec3> FisheyeCamera::ray(double u, double v) const {
+    if (u < -0.5 || v < -0.5 || u > k_.width - 0.5 || v > k_.height - 0.5) return std::nullopt;
+    const double x = (u - k_.cx) / k_.fx, y = (v - k_.cy) / k_.fy;
+    const double td = std::hypot(x, y);
+    if (td < 1e-12) return Vec3(0, 0, 1);
+    double t = std::min(td, max_theta_);  // Newton on distort(θ) = θ_d
+    for (int it = 0; it < 50; ++it) {
+        double d = 0.0;
+        const double err = distort(t, &d) - td;
+        if (std::abs(err) < 1e-13) break;
+        if (!(d > 0)) return std::nullopt;
+        t = std::clamp(t - err / d, 0.0, max_theta_);
+    }
+    if (std::abs(distort(t, nullptr) - td) > 1e-9 || t >= max_theta_) return std::nullopt;
+    const double s = std::sin(t) / td;
+    return Vec3(s * x, s * y, std::cos(t));
 }
 
 }  // namespace easyreg

@@ -15,6 +15,7 @@ namespace {
 
 constexpr std::uint8_t kKindTable = 1;
 constexpr std::uint8_t kKindPinhole = 2;
+constexpr std::uint8_t kKindFisheye = 3;
 constexpr char kEcamMagic[4] = {'E', 'C', 'A', 'M'};
 constexpr std::uint16_t kEcamVersion = 1;
 
@@ -146,6 +147,13 @@ std::vector<std::uint8_t> serialize_camera(const CameraModel& camera) {
         w.put(static_cast<std::uint16_t>(k.height));
         for (double v : {k.fx, k.fy, k.cx, k.cy}) w.put(v);
         for (double v : k.distortion) w.put(v);
+    } else if (const auto* fe = dynamic_cast<const FisheyeCamera*>(&camera)) {
+        const auto& k = fe->intrinsics();
+        w.put(kKindFisheye);
+        w.put(static_cast<std::uint16_t>(k.width));
+        w.put(static_cast<std::uint16_t>(k.height));
+        for (double v : {k.fx, k.fy, k.cx, k.cy}) w.put(v);
+        for (double v : k.k) w.put(v);
     } else {
         w.put(kKindTable);
         w.put(static_cast<std::uint16_t>(camera.width()));
@@ -173,6 +181,16 @@ std::unique_ptr<CameraModel> deserialize_camera(const std::uint8_t* data, std::s
             k.cy = r.get<double>("cy");
             for (double& d : k.distortion) d = r.get<double>("distortion");
             cam = std::make_unique<PinholeCamera>(k);
+        } else if (kind == kKindFisheye) {
+            FisheyeIntrinsics k;
+            k.width = width;
+            k.height = height;
+            k.fx = r.get<double>("fx");
+            k.fy = r.get<double>("fy");
+            k.cx = r.get<double>("cx");
+            k.cy = r.get<double>("cy");
+            for (double& d : k.k) d = r.get<double>("fisheye coefficient");
+            cam = std::make_unique<FisheyeCamera>(k);
         } else if (kind == kKindTable) {
             std::vector<Eigen::Vector3f> rays(static_cast<std::size_t>(width) * height);
             r.get_bytes(rays.data(), rays.size() * 12, "unit-ray table");
@@ -216,7 +234,7 @@ std::unique_ptr<CameraModel> load_camera(const std::filesystem::path& path) {
     if (ext == ".json") return camera_from_json(path);
     if (ext == ".yaml" || ext == ".yml") {
         try {
-            return std::make_unique<PinholeCamera>(read_camera_yaml(path));
+            return read_camera_model_yaml(path);
         } catch (const std::invalid_argument& e) {
             throw InputError(path.string() + ": " + e.what());
         }

@@ -71,7 +71,7 @@ PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
         fs["image_height"] >> c.height;
         fs["camera_model"] >> model;
         if (!model.empty() && model != "pinhole")
-            throw InputError(path.string() + ": camera_model '" + model + "' is not supported (pinhole)");
+            throw InputError(path.string() + ": camera_model '" + model + "' is not a pinhole model");
         if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
             throw InputError(path.string() + ": needs image_width, image_height and a 3x3 camera_matrix");
         if (!d.empty() && d.total() != 4 && d.total() != 5)
@@ -88,6 +88,48 @@ PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
         throw InputError(path.string() + ": malformed camera YAML (" + e.msg + ")");
     }
     return c;
+}
+
+void save_camera_yaml(const std::filesystem::path& path, const FisheyeIntrinsics& c,
+                      const std::vector<std::pair<std::string, double>>& extras) {
+    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+    fs << "image_width" << c.width << "image_height" << c.height << "camera_model" << "fisheye";
+    const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+    cv::Mat d(4, 1, CV_64F);
+    for (int k = 0; k < 4; ++k) d.at<double>(k) = c.k[k];
+    fs << "camera_matrix" << K << "distortion_coefficients" << d;
+    for (const auto& [k, v] : extras) fs << k << v;
+    const std::string text = fs.releaseAndGetString();
+    write_file_atomically(path, [&](std::ostream& os) { os << text; });
+}
+
+std::unique_ptr<CameraModel> read_camera_model_yaml(const std::filesystem::path& path) {
+    std::string model;
+    try {
+        cv::FileStorage fs;
+        if (!fs.open(path.string(), cv::FileStorage::READ)) throw InputError(path.string() + ": cannot open camera YAML");
+        fs["camera_model"] >> model;
+        if (model != "fisheye") return std::make_unique<PinholeCamera>(read_camera_yaml(path));
+        cv::Mat K, d;
+        FisheyeIntrinsics c;
+        fs["camera_matrix"] >> K;
+        fs["distortion_coefficients"] >> d;
+        fs["image_width"] >> c.width;
+        fs["image_height"] >> c.height;
+        if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
+            throw InputError(path.string() + ": needs image_width, image_height and a 3x3 camera_matrix");
+        if (d.total() != 4)
+            throw InputError(path.string() + ": " + std::to_string(d.total()) +
+                             " distortion coefficients; the fisheye model takes k1 k2 k3 k4");
+        K.convertTo(K, CV_64F);
+        d.convertTo(d, CV_64F);
+        c.fx = K.at<double>(0, 0), c.fy = K.at<double>(1, 1), c.cx = K.at<double>(0, 2), c.cy = K.at<double>(1, 2);
+        if (!(c.fx > 0 && c.fy > 0)) throw InputError(path.string() + ": focal lengths must be positive");
+        for (int k = 0; k < 4; ++k) c.k[k] = d.at<double>(k);
+        return std::make_unique<FisheyeCamera>(c);
+    } catch (const cv::Exception& e) {
+        throw InputError(path.string() + ": not OpenCV camera YAML (" + e.msg + ")");
+    }
 }
 
 }  // namespace easyreg

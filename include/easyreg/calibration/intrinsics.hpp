@@ -32,6 +32,12 @@ struct IntrinsicsParams {
     double eval_fraction = 0.3;   ///< held out for evaluation (0: calibrate on every image)
     std::uint64_t seed = 1;       ///< which images are held out
     bool fix_aspect_ratio = false;///< fx = fy (OpenCV's CALIB_FIX_ASPECT_RATIO)
+    bool fisheye = false;         ///< OpenCV's fisheye model (wide lenses: AHAT) instead of pinhole
+    /// Reject a calibration board whose reprojection error is over `outlier_factor` × the median
+    /// and over `outlier_floor_px` (a misdetection drags every parameter), then fit again.
+    bool reject_outliers = true;
+    double outlier_factor = 4.0;
+    double outlier_floor_px = 1.5;
     int min_calibration_images = 3;
 };
 
@@ -45,7 +51,8 @@ struct ImageCalibration {
 };
 
 struct IntrinsicsResult {
-    PinholeIntrinsics camera;
+    PinholeIntrinsics camera;          ///< the pinhole fit (when not fisheye)
+    std::optional<FisheyeIntrinsics> fisheye;  ///< the fisheye fit, when asked for
     double opencv_rms_px = 0.0;   ///< calibrateCamera's own RMS over the calibration corners
     double calibration_mean_px = 0.0, calibration_sd_px = 0.0;  ///< per-image RMSE, calibration split
     double evaluation_mean_px = 0.0, evaluation_sd_px = 0.0;    ///< per-image RMSE, held-out split
