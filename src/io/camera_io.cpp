@@ -138,22 +138,39 @@ std::unique_ptr<UnitRayTableCamera> load_unit_ray_table_npy(const std::filesyste
     }
 }
 
+namespace {
+
+// The fields pinhole and fisheye blocks share: kind, size, focal lengths, principal point.
+template <typename Lens>
+void write_lens(detail::ByteWriter& w, std::uint8_t kind, const Lens& k) {
+    w.put(kind);
+    w.put(static_cast<std::uint16_t>(k.width));
+    w.put(static_cast<std::uint16_t>(k.height));
+    for (double v : {k.fx, k.fy, k.cx, k.cy}) w.put(v);
+}
+
+template <typename Lens>
+Lens read_lens(detail::ByteReader& r, int width, int height) {
+    Lens k;
+    k.width = width;
+    k.height = height;
+    k.fx = r.get<double>("fx");
+    k.fy = r.get<double>("fy");
+    k.cx = r.get<double>("cx");
+    k.cy = r.get<double>("cy");
+    return k;
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> serialize_camera(const CameraModel& camera) {
     detail::ByteWriter w;
     if (const auto* pin = dynamic_cast<const PinholeCamera*>(&camera)) {
-        const auto& k = pin->intrinsics();
-        w.put(kKindPinhole);
-        w.put(static_cast<std::uint16_t>(k.width));
-        w.put(static_cast<std::uint16_t>(k.height));
-        for (double v : {k.fx, k.fy, k.cx, k.cy}) w.put(v);
-        for (double v : k.distortion) w.put(v);
+        write_lens(w, kKindPinhole, pin->intrinsics());
+        for (double v : pin->intrinsics().distortion) w.put(v);
     } else if (const auto* fe = dynamic_cast<const FisheyeCamera*>(&camera)) {
-        const auto& k = fe->intrinsics();
-        w.put(kKindFisheye);
-        w.put(static_cast<std::uint16_t>(k.width));
-        w.put(static_cast<std::uint16_t>(k.height));
-        for (double v : {k.fx, k.fy, k.cx, k.cy}) w.put(v);
-        for (double v : k.k) w.put(v);
+        write_lens(w, kKindFisheye, fe->intrinsics());
+        for (double v : fe->intrinsics().k) w.put(v);
     } else {
         w.put(kKindTable);
         w.put(static_cast<std::uint16_t>(camera.width()));
@@ -172,23 +189,11 @@ std::unique_ptr<CameraModel> deserialize_camera(const std::uint8_t* data, std::s
     std::unique_ptr<CameraModel> cam;
     try {
         if (kind == kKindPinhole) {
-            PinholeIntrinsics k;
-            k.width = width;
-            k.height = height;
-            k.fx = r.get<double>("fx");
-            k.fy = r.get<double>("fy");
-            k.cx = r.get<double>("cx");
-            k.cy = r.get<double>("cy");
+            auto k = read_lens<PinholeIntrinsics>(r, width, height);
             for (double& d : k.distortion) d = r.get<double>("distortion");
             cam = std::make_unique<PinholeCamera>(k);
         } else if (kind == kKindFisheye) {
-            FisheyeIntrinsics k;
-            k.width = width;
-            k.height = height;
-            k.fx = r.get<double>("fx");
-            k.fy = r.get<double>("fy");
-            k.cx = r.get<double>("cx");
-            k.cy = r.get<double>("cy");
+            auto k = read_lens<FisheyeIntrinsics>(r, width, height);
             for (double& d : k.k) d = r.get<double>("fisheye coefficient");
             cam = std::make_unique<FisheyeCamera>(k);
         } else if (kind == kKindTable) {

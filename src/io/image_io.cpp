@@ -1,5 +1,7 @@
 #include "easyreg/image_io.hpp"
 
+#include <array>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -41,17 +43,28 @@ void save_corner_coverage_png(const std::filesystem::path& path, int width, int 
     write_file_atomically(path, [&](std::ostream& os) { os.write(reinterpret_cast<const char*>(png.data()), png.size()); });
 }
 
-void save_camera_yaml(const std::filesystem::path& path, const PinholeIntrinsics& c,
-                      const std::vector<std::pair<std::string, double>>& extras) {
+namespace {
+
+template <typename Lens, std::size_t N>
+void write_camera_yaml(const std::filesystem::path& path, const char* model, const Lens& c,
+                       const std::array<double, N>& coefficients,
+                       const std::vector<std::pair<std::string, double>>& extras) {
     cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-    fs << "image_width" << c.width << "image_height" << c.height << "camera_model" << "pinhole";
+    fs << "image_width" << c.width << "image_height" << c.height << "camera_model" << model;
     const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-    cv::Mat d(5, 1, CV_64F);
-    for (int k = 0; k < 5; ++k) d.at<double>(k) = c.distortion[k];
+    cv::Mat d(static_cast<int>(N), 1, CV_64F);
+    for (std::size_t k = 0; k < N; ++k) d.at<double>(static_cast<int>(k)) = coefficients[k];
     fs << "camera_matrix" << K << "distortion_coefficients" << d;
     for (const auto& [k, v] : extras) fs << k << v;
     const std::string text = fs.releaseAndGetString();
     write_file_atomically(path, [&](std::ostream& os) { os << text; });
+}
+
+}  // namespace
+
+void save_camera_yaml(const std::filesystem::path& path, const PinholeIntrinsics& c,
+                      const std::vector<std::pair<std::string, double>>& extras) {
+    write_camera_yaml(path, "pinhole", c, c.distortion, extras);
 }
 
 PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
@@ -92,15 +105,7 @@ PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
 
 void save_camera_yaml(const std::filesystem::path& path, const FisheyeIntrinsics& c,
                       const std::vector<std::pair<std::string, double>>& extras) {
-    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-    fs << "image_width" << c.width << "image_height" << c.height << "camera_model" << "fisheye";
-    const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-    cv::Mat d(4, 1, CV_64F);
-    for (int k = 0; k < 4; ++k) d.at<double>(k) = c.k[k];
-    fs << "camera_matrix" << K << "distortion_coefficients" << d;
-    for (const auto& [k, v] : extras) fs << k << v;
-    const std::string text = fs.releaseAndGetString();
-    write_file_atomically(path, [&](std::ostream& os) { os << text; });
+    write_camera_yaml(path, "fisheye", c, c.k, extras);
 }
 
 std::unique_ptr<CameraModel> read_camera_model_yaml(const std::filesystem::path& path) {
