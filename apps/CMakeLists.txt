@@ -14,6 +14,7 @@ add_executable(easyreg
   cmd_bench_tracking.cpp
   cmd_bench_solver.cpp
   cmd_bench_session.cpp
+  cmd_eval.cpp
   cmd_serve.cpp
   cmd_replay.cpp
   pipeline_config.cpp)

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
     register_bench(app);
     register_calibrate(app);
     register_serve(app);
+    register_eval(app);
     register_replay(app);
     try {
         app.parse(argc, argv);

@@ -3,6 +3,7 @@ set(EASYREG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unknown-pragmas)
 # Core: geometry, camera models, model preparation. No I/O, no logging.
 add_library(easyreg_core STATIC
   core/camera_fov.cpp
+  core/depth_accuracy.cpp
   core/camera_model.cpp
   core/frame_cloud.cpp
   core/geometry.cpp

@@ -308,3 +308,129 @@ TEST(SimulatedAhatChessboard, IntrinsicsFromAnAhatRecordingThroughTheCli) {
 
 }  // namespace
 }  // namespace easyreg
+
+#include "easyreg/depth_accuracy.hpp"
+#include "easyreg/depth_correction.hpp"
+#include "easyreg/depth_correction_io.hpp"
+#include "easyreg/frame_cloud.hpp"
+
+namespace easyreg {
+namespace {
+
+/// A plain plate 400 mm in front of the camera whose surface reads 3 mm too far plus 0.01 mm
+/// per mm along x (a tilt), with three 30 mm tape patches at x = -90, 0, 90 that read true (the
+/// paper's reference), rendered through the real unit-ray table with the full sensor model.
+void write_plate_recording(const std::filesystem::path& rec) {
+    const TriangleMesh far_away = test::square_mesh(1.0);
+    RecordingWriter w(rec, test::ahat_camera());
+    for (int k = 0; k < 8; ++k) {
+        sim::Scenario sc;
+        sc.frames = 1;
+        sc.seed = 100 + static_cast<std::uint64_t>(k);
+        sc.table.enabled = false;
+        sc.T_world_model_base.translation() = Vec3(0, 0, -5000);
+        sim::Board b;
+        b.checker = false;
+        b.squares_x = 12, b.squares_y = 6;  // a 360 x 180 mm plate (+ border)
+        b.T_world_board.translation() = Vec3(0, 0, 400);
+        b.T_world_board.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();
+        b.depth_bias_mm = 3.0;
+        b.bias_slope = 0.01;
+        for (double x : {-90.0, 0.0, 90.0}) b.tape.push_back({x, 0.0, 30.0});
+        sc.boards.push_back(b);
+        const sim::Simulator simulator(far_away, test::ahat_camera(), sc);
+        w.append(simulator.render(0).frame);
+    }
+    w.close();
+}
+
+std::string run_binary(const std::string& args, int& code) {
+    FILE* p = popen((std::string(EASYREG_BINARY) + " " + args + " 2>&1").c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p)
+        if (const std::size_t n = fread(buf, 1, sizeof buf, p); n > 0) out.append(buf, n);
+        else break;
+    code = p ? pclose(p) : -1;
+    return out;
+}
+
+TEST(DepthAccuracy, RetroReflectivePatchesRecoverAKnownOffsetAndTilt) {
+    test::TempDir dir;
+    const auto rec = dir / "plate.ereg";
+    write_plate_recording(rec);
+    // Through the CLI, as a user evaluates a recording.
+    const std::string cmd = std::string(EASYREG_BINARY) + " eval depth-accuracy '" + rec.string() + "' --json '" +
+                            (dir / "acc.json").string() + "' --plot '" + (dir / "acc.svg").string() + "' 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[4096];
+    while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+    ASSERT_EQ(pclose(p), 0) << out;
+    std::cout << out;
+    std::ifstream in(dir / "acc.json");
+    const auto j = nlohmann::json::parse(in);
+    ASSERT_EQ(j["patches"].size(), 3u) << out;
+    EXPECT_TRUE(std::filesystem::exists(dir / "acc.svg"));
+    for (const auto& patch : j["patches"]) {
+        const Vec3 c(patch["centre_mm"][0].get<double>(), patch["centre_mm"][1].get<double>(),
+                     patch["centre_mm"][2].get<double>());
+        // The range error along the ray, seen along the plate's normal (the camera's z here).
+        const double along_ray = 3.0 + 0.01 * c.x();
+        const double expected = along_ray * c.normalized().z();
+        EXPECT_NEAR(patch["median_mm"].get<double>(), expected, 0.2) << "patch at x = " << c.x();
+        EXPECT_GT(patch["n"].get<int>(), 500);
+        EXPECT_EQ(patch["frames"].get<int>(), 8);
+    }
+}
+
+}  // namespace
+}  // namespace easyreg
+
+namespace easyreg {
+namespace {
+
+TEST(DepthAccuracy, DepthCorrectionFromToolPointsRemovesTheOffsetAndTilt) {
+    test::TempDir dir;
+    const auto rec = dir / "plate.ereg";
+    write_plate_recording(rec);
+    // Tool points traced on the true plate (z = 400 mm), off the tape.
+    {
+        std::ofstream csv(dir / "points.csv");
+        for (double x = -150; x <= 150; x += 25)
+            for (double y = -75; y <= 75; y += 25)
+                if (std::abs(y) > 20 || std::fmod(std::abs(x) + 45.0, 90.0) > 40.0) csv << x << "," << y << ",400\n";
+    }
+    int code = 0;
+    const std::string out = run_binary("calibrate depth-correction --recording '" + rec.string() + "' --tool-points '" +
+                                           (dir / "points.csv").string() + "' -o '" + (dir / "c.json").string() + "'",
+                                       code);
+    ASSERT_EQ(code, 0) << out;
+    const DepthCorrection corr = load_depth_correction(dir / "c.json");
+    // The corrected plate against the true plane, over the plate away from the tape.
+    RecordingReader reader(rec);
+    const auto f = reader.next();
+    ASSERT_TRUE(f);
+    FrameCloudParams fp;
+    const PointCloud measured = frame_to_cloud(f->frame, reader.camera(), fp).cloud;
+    const PointCloud corrected = apply_depth_correction(corr, measured);
+    std::vector<double> before, after;
+    for (std::size_t i = 0; i < measured.size(); ++i) {
+        const Vec3& m = measured.points[i];
+        if (std::abs(m.x()) > 150 || std::abs(m.y()) > 75 || std::abs(m.z() - 400) > 20) continue;
+        if (std::abs(m.y()) < 25 && std::fmod(std::abs(m.x()) + 45.0, 90.0) > 35.0) continue;  // near tape
+        before.push_back(m.z() - 400.0);
+        after.push_back(corrected.points[i].z() - 400.0);
+    }
+    ASSERT_GT(before.size(), 2000u);
+    std::sort(before.begin(), before.end());
+    std::sort(after.begin(), after.end());
+    const double median_before = before[before.size() / 2], median_after = after[after.size() / 2];
+    std::cout << "plate error median: before " << median_before << " mm, after " << median_after << " mm\n" << out;
+    EXPECT_GT(median_before, 2.5);
+    EXPECT_LT(std::abs(median_after), 0.2);
+}
+
+}  // namespace
+}  // namespace easyreg

@@ -368,6 +368,12 @@ TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
         std::ofstream(dir / "cloud.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                             "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
     }
+    // A recording without retro-reflective tape: eval depth-accuracy says so (exit 3).
+    ASSERT_EQ(run("simulate --model " + q(mesh) + " --frames 1 -o " + q(dir / "skin.ereg")).code, 0);
+    r = run("eval depth-accuracy " + q(dir / "skin.ereg"));
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("no retro-reflective patch"), std::string::npos) << r.out;
+    EXPECT_EQ(run("eval").code, 2);
     r = run("replay " + q(dir / "cloud.ply") + " --model " + q(mesh));
     EXPECT_EQ(r.code, 3) << r.out;  // not a recording
     r = run("serve --model " + q(dir / "cloud.ply") + " --port 0 --max-seconds 1");

@@ -31,9 +31,10 @@ Simulator::Simulator(const TriangleMesh& mesh, const CameraModel& camera, Scenar
     materials_.push_back(material_by_name(scenario_.anatomy_material));
     materials_.push_back(material_by_name(scenario_.table.material));
     for (const auto& o : scenario_.occluders) materials_.push_back(material_by_name(o.material));
-    for (const auto& b : scenario_.boards) {  // two materials per board: light, dark
+    for (const auto& b : scenario_.boards) {  // three materials per board: light, dark, tape
         materials_.push_back({"board_light", b.albedo_light, b.depth_bias_mm});
         materials_.push_back({"board_dark", b.albedo_dark, b.depth_bias_mm});
+        materials_.push_back(material_by_name("retroreflective"));
     }
 }
 
@@ -84,15 +85,18 @@ Simulator::Hit Simulator::cast(const Vec3& ray_c, const Pose& T_model_camera,
         const Vec3 p = o_b + t * d_b;
         const double hx = 0.5 * b.squares_x * b.square_mm, hy = 0.5 * b.squares_y * b.square_mm;
         if (std::abs(p.x()) > hx + b.square_mm || std::abs(p.y()) > hy + b.square_mm) continue;
-        bool dark = false;
-        if (std::abs(p.x()) < hx && std::abs(p.y()) < hy) {
+        bool dark = false, tape = false;
+        if (b.checker && std::abs(p.x()) < hx && std::abs(p.y()) < hy) {
             const auto i = static_cast<int>(std::floor((p.x() + hx) / b.square_mm));
             const auto j = static_cast<int>(std::floor((p.y() + hy) / b.square_mm));
             dark = (i + j) % 2 == 0;
         }
+        for (const auto& tp : b.tape)
+            tape = tape || (std::abs(p.x() - tp.x_mm) <= 0.5 * tp.side_mm && std::abs(p.y() - tp.y_mm) <= 0.5 * tp.side_mm);
         best_t = t;
         best.cos_incidence = std::abs(d_b.z());
-        best.material = first_board + 2 * static_cast<int>(k) + (dark ? 1 : 0);
+        best.material = first_board + 3 * static_cast<int>(k) + (tape ? 2 : dark ? 1 : 0);
+        best.extra_bias_mm = tape ? 0.0 : b.bias_slope * p.x();
         best.backface = false;
     }
     if (best.material >= 0) best.range_mm = best_t;
@@ -116,6 +120,7 @@ SimulatedFrame Simulator::render(int index) const {
     std::vector<double> range(N, 0.0), ab(N, 0.0);
     std::vector<int> material(N, -1);
     std::vector<char> backface(N, 0);
+    std::vector<double> extra_bias(N, 0.0);
 
 #pragma omp parallel for schedule(dynamic, 4)
     for (int v = 0; v < H; ++v)
@@ -128,6 +133,7 @@ SimulatedFrame Simulator::render(int index) const {
             range[i] = h.range_mm;
             material[i] = h.material;
             backface[i] = h.backface;
+            extra_bias[i] = h.extra_bias_mm;
             ab[i] = ideal_brightness(sp, materials_[h.material].albedo, h.cos_incidence, ray.z(),
                                      h.range_mm);
         }
@@ -189,7 +195,7 @@ SimulatedFrame Simulator::render(int index) const {
                 continue;
             }
             double r = mixed_range[i];
-            if (sp.material_bias) r += materials_[material[i]].depth_bias_mm;
+            if (sp.material_bias) r += materials_[material[i]].depth_bias_mm + extra_bias[i];
             if (sp.phase_wrap) r = std::fmod(r, sp.wrap_range_mm);
             if (sp.depth_noise)
                 r += depth_sigma_mm(sp, mixed_ab[i]) * normal01(sc.seed, index, i, kDepthNoise);

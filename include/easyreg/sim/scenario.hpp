@@ -59,7 +59,16 @@ struct Board {
     int squares_x = 10, squares_y = 7;   ///< 9 x 6 inner corners
     double square_mm = 30.0;
     double albedo_light = 0.85, albedo_dark = 0.06;  ///< paper and toner at 850 nm
+    /// Range error of the printed surface: `depth_bias_mm` + `bias_slope` × x (board frame, mm),
+    /// a known offset and tilt for the depth-accuracy tools. Tape reads true.
     double depth_bias_mm = 0.0;
+    double bias_slope = 0.0;
+    /// Square retro-reflective tape patches on the board: centre x, y (board frame, mm) and side.
+    struct Tape {
+        double x_mm = 0, y_mm = 0, side_mm = 30;
+    };
+    std::vector<Tape> tape;
+    bool checker = true;  ///< print the chessboard (else a plain light plate)
 };
 
 struct Scenario {

@@ -34,6 +34,7 @@ private:
         double cos_incidence = 0.0;
         int material = -1;       // index into materials_
         bool backface = false;   // the anatomy's surface hit from behind
+        double extra_bias_mm = 0.0;  // a position-dependent range error (a board's tilt)
     };
     [[nodiscard]] Hit cast(const Vec3& ray_camera, const Pose& T_model_camera,
                            const Pose& T_world_camera, double t_s) const;
