@@ -5,12 +5,12 @@
 #include <vector>
 
 #include "easyreg/mesh.hpp"
+#include "easyreg/stats.hpp"
 
 namespace easyreg::cli {
 
-/// Linear-interpolated quantile (q in [0, 1]); 0 for an empty sample.
-[[nodiscard]] double quantile(std::vector<double> v, double q);
-[[nodiscard]] inline double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
+using easyreg::median;
+using easyreg::quantile;
 
 struct BenchMesh {
     std::string name;      ///< file name

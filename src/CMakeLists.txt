@@ -13,6 +13,7 @@ add_library(easyreg_core STATIC
   core/model_prep.cpp
   core/model_box_crop.cpp
   core/rigid_fit.cpp
+  core/stats.cpp
   core/raycast.cpp)
 target_include_directories(easyreg_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(easyreg_core PUBLIC Eigen3::Eigen)

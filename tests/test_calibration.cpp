@@ -203,6 +203,18 @@ std::vector<Frame> board_frames(int poses, std::uint64_t seed, const CameraModel
     return frames;
 }
 
+/// Runs the easyreg binary; `code` is pclose's status (0: exit 0).
+std::string run_binary(const std::string& args, int& code) {
+    FILE* p = popen((std::string(EASYREG_BINARY) + " " + args + " 2>&1").c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p)
+        if (const std::size_t n = fread(buf, 1, sizeof buf, p); n > 0) out.append(buf, n);
+        else break;
+    code = p ? pclose(p) : -1;
+    return out;
+}
+
 /// Angle (deg) between the fitted model's ray and the table's at pixels within `field_deg` of
 /// the optical axis (median, max), after the best rotation between the two camera frames: an
 /// intrinsic calibration fixes the camera frame only up to where it puts the optical axis, and
@@ -263,15 +275,12 @@ TEST(SimulatedAhatChessboard, IntrinsicsFromAnAhatRecordingThroughTheCli) {
     }
     // As a user calibrates the AHAT camera: a recording of the board, `calibrate intrinsics
     // --recording`, the camera YAML that every --camera accepts.
-    const std::string cmd = std::string(EASYREG_BINARY) + " calibrate intrinsics --recording '" + rec.string() +
-                            "' --board 9x6 --square-mm 30 --eval-fraction 0.3 --json '" + (dir / "report.json").string() +
-                            "' -o '" + (dir / "ahat.yaml").string() + "' 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string out;
-    char buf[4096];
-    while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-    ASSERT_EQ(pclose(p), 0) << out;
+    int code = 0;
+    std::string out = run_binary("calibrate intrinsics --recording '" + rec.string() +
+                                     "' --board 9x6 --square-mm 30 --eval-fraction 0.3 --json '" +
+                                     (dir / "report.json").string() + "' -o '" + (dir / "ahat.yaml").string() + "'",
+                                 code);
+    ASSERT_EQ(code, 0) << out;
     std::ifstream in(dir / "report.json");
     const auto report = nlohmann::json::parse(in);
     EXPECT_GE(report["calibration"]["images"].get<int>() + report["evaluation"]["images"].get<int>(), 22) << out;
@@ -287,14 +296,11 @@ TEST(SimulatedAhatChessboard, IntrinsicsFromAnAhatRecordingThroughTheCli) {
     EXPECT_LT(max30, 0.1);
 
     // The fisheye model: the same bound, and it holds further out.
-    const std::string fisheye_cmd = std::string(EASYREG_BINARY) + " calibrate intrinsics --recording '" + rec.string() +
-                                    "' --board 9x6 --square-mm 30 --camera-model fisheye --eval-fraction 0.3 -o '" +
-                                    (dir / "ahat_fisheye.yaml").string() + "' 2>&1";
-    p = popen(fisheye_cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    out.clear();
-    while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-    ASSERT_EQ(pclose(p), 0) << out;
+    out = run_binary("calibrate intrinsics --recording '" + rec.string() +
+                         "' --board 9x6 --square-mm 30 --camera-model fisheye --eval-fraction 0.3 -o '" +
+                         (dir / "ahat_fisheye.yaml").string() + "'",
+                     code);
+    ASSERT_EQ(code, 0) << out;
     const auto fisheye = load_camera(dir / "ahat_fisheye.yaml");
     EXPECT_EQ(fisheye->kind(), "fisheye");
     const auto [f_median30, f_max30] = ray_error_deg(*fisheye, 30.0);
@@ -344,30 +350,16 @@ void write_plate_recording(const std::filesystem::path& rec) {
     w.close();
 }
 
-std::string run_binary(const std::string& args, int& code) {
-    FILE* p = popen((std::string(EASYREG_BINARY) + " " + args + " 2>&1").c_str(), "r");
-    std::string out;
-    char buf[4096];
-    while (p)
-        if (const std::size_t n = fread(buf, 1, sizeof buf, p); n > 0) out.append(buf, n);
-        else break;
-    code = p ? pclose(p) : -1;
-    return out;
-}
-
 TEST(DepthAccuracy, RetroReflectivePatchesRecoverAKnownOffsetAndTilt) {
     test::TempDir dir;
     const auto rec = dir / "plate.ereg";
     write_plate_recording(rec);
     // Through the CLI, as a user evaluates a recording.
-    const std::string cmd = std::string(EASYREG_BINARY) + " eval depth-accuracy '" + rec.string() + "' --json '" +
-                            (dir / "acc.json").string() + "' --plot '" + (dir / "acc.svg").string() + "' 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string out;
-    char buf[4096];
-    while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-    ASSERT_EQ(pclose(p), 0) << out;
+    int code = 0;
+    const std::string out = run_binary("eval depth-accuracy '" + rec.string() + "' --json '" + (dir / "acc.json").string() +
+                                           "' --plot '" + (dir / "acc.svg").string() + "'",
+                                       code);
+    ASSERT_EQ(code, 0) << out;
     std::cout << out;
     std::ifstream in(dir / "acc.json");
     const auto j = nlohmann::json::parse(in);

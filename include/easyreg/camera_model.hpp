@@ -45,6 +45,10 @@ public:
     }
 
 protected:
+    /// For models defined by formulas: every pixel centre's ray, (0, 0, 0) where it has none.
+    /// Call at the end of the derived constructor, once ray() works.
+    void fill_pixel_rays();
+
     std::vector<Eigen::Vector3f> pixel_rays_;
 };
 

@@ -5,6 +5,8 @@
 // the measured points of that region before registration. Core: no I/O.
 #include <vector>
 
+#include "easyreg/camera_model.hpp"
+#include "easyreg/frame.hpp"
 #include "easyreg/roi.hpp"
 #include "easyreg/types.hpp"
 
@@ -54,6 +56,19 @@ struct DepthCorrectionFit {
                                                       const std::vector<Vec3>& tool_points_camera,
                                                       const Region& region,
                                                       const DepthCorrectionParams& params = {});
+
+/// The same correction fitted against one frame, pairing each tool point (camera frame) with
+/// the range the sensor measured on the point's own ray (median of a 5x5 pixel window):
+/// time-of-flight errs along rays, and pairing with the nearest measured point leaves the
+/// shift along the surface undetermined (on the simulated skin-covered spine, 1.4 mm of
+/// tracking error against 0.4 mm). Pairs whose range error is over 3 mm from the others'
+/// median (a point traced behind a nearer surface) are dropped. Used by the server for
+/// TOOL_POINTS. Errors (`before`, `after`) are tool point to paired point. Throws
+/// std::invalid_argument as fit_depth_correction does.
+[[nodiscard]] DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
+                                                                 const std::vector<Vec3>& tool_points_camera,
+                                                                 const Region& region,
+                                                                 const DepthCorrectionParams& params = {});
 
 /// Per-point errors of `tool_points` against the surface `cloud` samples, for reporting.
 [[nodiscard]] PointErrors tool_point_errors(const PointCloud& cloud, const std::vector<Vec3>& tool_points,

@@ -195,6 +195,13 @@ std::optional<Pixel> UnitRayTableCamera::newton(const Eigen::Vector2d& target, P
     return std::nullopt;
 }
 
+void CameraModel::fill_pixel_rays() {
+    pixel_rays_.assign(static_cast<std::size_t>(width()) * height(), Eigen::Vector3f::Zero());
+    for (int v = 0; v < height(); ++v)
+        for (int u = 0; u < width(); ++u)
+            if (auto r = ray(u, v)) pixel_rays_[static_cast<std::size_t>(v) * width() + u] = r->cast<float>();
+}
+
 PinholeCamera::PinholeCamera(const PinholeIntrinsics& k) : k_(k) {
     if (k.width <= 0 || k.height <= 0 || !(k.fx > 0) || !(k.fy > 0))
         throw std::invalid_argument("pinhole camera needs positive width, height, fx and fy");
@@ -207,11 +214,7 @@ PinholeCamera::PinholeCamera(const PinholeIntrinsics& k) : k_(k) {
             break;
         }
     }
-    pixel_rays_.assign(static_cast<std::size_t>(k.width) * k.height, Eigen::Vector3f::Zero());
-    for (int v = 0; v < k.height; ++v)
-        for (int u = 0; u < k.width; ++u)
-            if (auto r = ray(u, v)) pixel_rays_[static_cast<std::size_t>(v) * k.width + u] =
-                                        r->cast<float>();
+    fill_pixel_rays();
 }
 
 Eigen::Vector2d PinholeCamera::distort(const Eigen::Vector2d& p, Eigen::Matrix2d* J) const {
@@ -270,10 +273,7 @@ FisheyeCamera::FisheyeCamera(const FisheyeIntrinsics& k) : k_(k) {
             break;
         }
     }
-    pixel_rays_.assign(static_cast<std::size_t>(k.width) * k.height, Eigen::Vector3f::Zero());
-    for (int v = 0; v < k.height; ++v)
-        for (int u = 0; u < k.width; ++u)
-            if (auto r = ray(u, v)) pixel_rays_[static_cast<std::size_t>(v) * k.width + u] = r->cast<float>();
+    fill_pixel_rays();
 }
 
 double FisheyeCamera::distort(double t, double* derivative) const {

@@ -6,16 +6,10 @@
 #include <optional>
 
 #include "easyreg/plane.hpp"
+#include "easyreg/stats.hpp"
 
 namespace easyreg {
 namespace {
-
-double quantile_sorted(const std::vector<double>& v, double q) {
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 /// 4-connected components of the bright pixels; labels -1 elsewhere.
 std::vector<std::vector<int>> bright_regions(const Frame& f, double min_ab, int min_pixels) {
@@ -111,14 +105,12 @@ std::vector<PatchAccuracy> evaluate_depth_accuracy(const Frame& f, const CameraM
                 a.delta_mm.push_back(sign * d);
             }
         if (a.delta_mm.empty()) continue;
-        std::vector<double> sorted = a.delta_mm;
-        std::sort(sorted.begin(), sorted.end());
-        a.median_mm = quantile_sorted(sorted, 0.5);
-        a.q1_mm = quantile_sorted(sorted, 0.25);
-        a.q3_mm = quantile_sorted(sorted, 0.75);
+        a.median_mm = median(a.delta_mm);
+        a.q1_mm = quantile(a.delta_mm, 0.25);
+        a.q3_mm = quantile(a.delta_mm, 0.75);
         double sum = 0;
-        for (double d : sorted) sum += d;
-        a.mean_mm = sum / static_cast<double>(sorted.size());
+        for (double d : a.delta_mm) sum += d;
+        a.mean_mm = sum / static_cast<double>(a.delta_mm.size());
         out.push_back(std::move(a));
     }
     return out;

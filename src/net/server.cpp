@@ -481,38 +481,33 @@ struct Server::Impl {
         }
     }
 
+    /// One queued item: an event is applied; a frame is processed (POSE sent) unless a newer
+    /// one in the batch replaces it, then it is only recorded. Either may produce STATUS texts.
     void process_item(std::deque<QueueItem>& batch, std::size_t i, std::size_t newest, bool draining, bool batch_catch_up,
                       bool& catch_up) {
-        {
-            {
-                if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
-                    if (std::holds_alternative<SessionStart>(e->event)) catch_up = false;
-                    processor.apply(e->event);
-                } else {
-                    auto& q = std::get<QueuedFrame>(batch[i]);
-                    if (draining || (!batch_catch_up && i != newest)) {
-                        processor.drop(q.frame);
-                        std::lock_guard lock(stats_mutex);
-                        ++stats.frames_dropped;
-                        return;
-                    }
-                    const FrameResult r = processor.process(q.frame);
-                    catch_up = r.registered && r.pose_valid;
-                    PoseMessage pm = pose_message(r, batch_catch_up);
-                    pm.latency_ms = static_cast<float>(std::chrono::duration<double, std::milli>(Clock::now() - q.received).count());
-                    send_to(q.session, pm);
-                    std::lock_guard lock(stats_mutex);
-                    ++stats.frames_processed;
-                    ++stats.poses_sent;
-                    if (batch_catch_up) ++stats.catch_up_frames;
-                    else latency_window.push_back(pm.latency_ms);
-                    stats.state = state_name(r.state);
-                    stats.rmse_mm = r.rmse_mm;
-                }
-                const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
-                for (const auto& text : processor.take_status()) send_to(sid, StatusMessage{text});
-            }
+        if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
+            if (std::holds_alternative<SessionStart>(e->event)) catch_up = false;
+            processor.apply(e->event);
+        } else if (auto& q = std::get<QueuedFrame>(batch[i]); draining || (!batch_catch_up && i != newest)) {
+            processor.drop(q.frame);
+            std::lock_guard lock(stats_mutex);
+            ++stats.frames_dropped;
+            return;
+        } else {
+            const FrameResult r = processor.process(q.frame);
+            catch_up = r.registered && r.pose_valid;
+            PoseMessage pm = pose_message(r, batch_catch_up);
+            pm.latency_ms = static_cast<float>(std::chrono::duration<double, std::milli>(Clock::now() - q.received).count());
+            send_to(q.session, pm);
+            std::lock_guard lock(stats_mutex);
+            ++stats.frames_processed;
+            if (batch_catch_up) ++stats.catch_up_frames;
+            else latency_window.push_back(pm.latency_ms);
+            stats.state = state_name(r.state);
+            stats.rmse_mm = r.rmse_mm;
         }
+        const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
+        for (const auto& text : processor.take_status()) send_to(sid, StatusMessage{text});
     }
 };
 

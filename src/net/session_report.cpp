@@ -1,5 +1,7 @@
 #include "easyreg/net/session_report.hpp"
 
+#include "easyreg/stats.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -9,15 +11,6 @@ namespace easyreg::net {
 namespace {
 
 using nlohmann::json;
-
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const double pos = q * static_cast<double>(v.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const std::size_t hi = std::min(lo + 1, v.size() - 1);
-    return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
 
 json spread(const std::vector<double>& v) {
     if (v.empty()) return {{"median", nullptr}, {"p95", nullptr}, {"p99", nullptr}, {"max", nullptr}, {"n", 0}};

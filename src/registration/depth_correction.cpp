@@ -11,6 +11,32 @@
 
 namespace easyreg {
 
+namespace {
+
+/// The correction taking measured points onto their tool points: R, t (centroids + SVD, det
+/// fix), or t alone.
+Pose correction_from_pairs(const std::vector<Vec3>& measured, const std::vector<Vec3>& tool, bool fit_rotation) {
+    if (fit_rotation) return rigid_fit(measured, tool);
+    Vec3 shift = Vec3::Zero();
+    for (std::size_t i = 0; i < measured.size(); ++i) shift += tool[i] - measured[i];
+    Pose T = Pose::Identity();
+    T.translation() = shift / static_cast<double>(measured.size());
+    return T;
+}
+
+void require_spread_pairs(const std::vector<Vec3>& points) {
+    if (points.size() < 3 || spread_ratios(points).line < 0.05)
+        throw std::invalid_argument("depth correction: " + std::to_string(points.size()) +
+                                    " tool points pair with the measured surface; need at least 3, not on one line");
+}
+
+double median_of(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
+}  // namespace
+
 PointCloud apply_depth_correction(const DepthCorrection& c, const PointCloud& measured) {
     PointCloud out = measured;
     const bool normals = measured.has_normals();
@@ -95,17 +121,8 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
             to.push_back(L);
         }
         fit.paired = static_cast<int>(from.size());
-        if (from.size() < 3 || spread_ratios(from).line < 0.05)
-            throw std::invalid_argument("depth correction: " + std::to_string(from.size()) +
-                                        " tool points pair with the measured surface; need at least 3, not on one line");
-        Pose T_new = Pose::Identity();
-        if (p.fit_rotation) {
-            T_new = rigid_fit(from, to);
-        } else {
-            Vec3 shift = Vec3::Zero();
-            for (std::size_t i = 0; i < from.size(); ++i) shift += to[i] - from[i];
-            T_new.translation() = shift / static_cast<double>(from.size());
-        }
+        require_spread_pairs(from);
+        const Pose T_new = correction_from_pairs(from, to, p.fit_rotation);
         // Stop when no paired point moved more than the convergence distance.
         double moved = 0.0;
         for (const auto& x : from) moved = std::max(moved, (T_new * x - T * x).norm());
@@ -115,6 +132,56 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
     fit.correction = {T, region};
     fit.before = tool_point_errors(inside, tool, p.max_pair_distance_mm);
     fit.after = tool_point_errors(transformed(inside, T), tool, p.max_pair_distance_mm);
+    const double b = fit.before.median_mm();
+    fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
+    return fit;
+}
+
+DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
+                                                 const std::vector<Vec3>& tool_camera, const Region& region,
+                                                 const DepthCorrectionParams& p) {
+    if (!frame.consistent() || frame.width != camera.width() || frame.height != camera.height())
+        throw std::invalid_argument("depth correction: the frame does not match the camera model");
+    // ToF errs along each pixel's ray, so each tool point is paired with what the sensor
+    // measured on its own ray (the median range of a 5x5 pixel window, against the noise).
+    std::vector<Vec3> measured, tool;
+    for (const Vec3& L : tool_camera) {
+        if (!region_contains(region, L)) continue;
+        const auto px = camera.project(L);
+        if (!px) continue;
+        const int u0 = static_cast<int>(std::lround(px->x())), v0 = static_cast<int>(std::lround(px->y()));
+        std::vector<double> ranges;
+        for (int v = std::max(0, v0 - 2); v <= std::min(frame.height - 1, v0 + 2); ++v)
+            for (int u = std::max(0, u0 - 2); u <= std::min(frame.width - 1, u0 + 2); ++u)
+                if (const std::uint16_t d = frame.depth_at(u, v); is_valid_depth(d)) ranges.push_back(d);
+        if (ranges.size() < 5) continue;
+        const Vec3 m = L.normalized() * median_of(ranges);
+        if ((m - L).norm() > p.max_pair_distance_mm) continue;  // traced off the surface
+        measured.push_back(m);
+        tool.push_back(L);
+    }
+    // A point traced behind a nearer surface sees another range on its ray: keep the pairs
+    // whose range error agrees with the others' median within 3 mm.
+    if (!tool.empty()) {
+        std::vector<double> dev;
+        for (std::size_t i = 0; i < tool.size(); ++i) dev.push_back(measured[i].norm() - tool[i].norm());
+        const double med = median_of(dev);
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < tool.size(); ++i)
+            if (std::abs(dev[i] - med) <= 3.0) measured[k] = measured[i], tool[k] = tool[i], ++k;
+        measured.resize(k);
+        tool.resize(k);
+    }
+    DepthCorrectionFit fit;
+    fit.tool_points = static_cast<int>(tool_camera.size());
+    fit.paired = static_cast<int>(tool.size());
+    require_spread_pairs(tool);
+    const Pose T = correction_from_pairs(measured, tool, p.fit_rotation);
+    for (std::size_t i = 0; i < tool.size(); ++i) {
+        fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
+        fit.after.distance_mm.push_back((T * measured[i] - tool[i]).norm());
+    }
+    fit.correction = {T, region};
     const double b = fit.before.median_mm();
     fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
     return fit;

@@ -7,7 +7,6 @@
 
 #include "easyreg/frame_cloud.hpp"
 #include "easyreg/model_box_crop.hpp"
-#include "easyreg/rigid_fit.hpp"
 
 namespace easyreg {
 namespace {
@@ -127,7 +126,8 @@ std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const 
     return registration_pose_;
 }
 
-bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out) {
+bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
+                                  bool handover) {
     const QualityGateParams& g = params_.gate;
     const PointCloud cropped = crop_to_model_box(scene, model_box_, start, params_.box_margin_mm);
     out.scene_points = cropped.size();
@@ -143,7 +143,7 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     const PoseReason why = r.rmse_mm > g.max_rmse_mm                                ? PoseReason::high_rmse
                            : r.inlier_fraction < g.min_inlier_fraction               ? PoseReason::few_inliers
                            : (g.reject_ill_conditioned && r.ill_conditioned)          ? PoseReason::ill_conditioned
-                           : support < g.min_support_ratio * registration_support_   ? PoseReason::low_support
+                           : !handover && support < g.min_support_ratio * registration_support_ ? PoseReason::low_support
                                                                                        : PoseReason::none;
     if (why != PoseReason::none) {
         out.reason = why;
@@ -151,8 +151,11 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     }
     // A step the anatomy cannot have made in the time since the last accepted frame is a
     // slide along a weak direction (RMSE and inliers stay plausible there), not motion.
-    const double dt = last_success_ ? std::max(0.0, (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond)
-                                    : 0.0;
+    // At the handover from registration the step is measured from the refined registration
+    // pose with no time allowance.
+    const double dt = !handover && last_success_
+                          ? std::max(0.0, (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond)
+                          : 0.0;
     const Vec3 c = model_box_.center();
     const double step_mm = (r.T_camera_model * c - start * c).norm();
     const double step_deg = rotation_angle_deg(r.T_camera_model.linear() * start.linear().transpose());
@@ -223,15 +226,10 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned
                                                                  : PoseReason::few_inliers);
     const PointCloud tracking_scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
-    const std::optional<Accepted> previous = last_success_;
-    last_success_.reset();  // the jump test measures from the registration pose, not an old track
-    registration_support_ = 0.0;
-    if (!track_from(tracking_scene, r.T_camera_model, frame, out)) {
-        last_success_ = previous;
-        return fail(out.reason);
-    }
+    if (!track_from(tracking_scene, r.T_camera_model, frame, out, /*handover=*/true)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;
     registration_support_ = out.inlier_fraction * static_cast<double>(out.scene_points);
+    last_success_.reset();  // a new track starts here: no velocity across the registration
     velocity_.reset();
     out.registration_ms = ms_since(t0);
     accept(frame, out);
@@ -288,77 +286,8 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
     return out;
 }
 
-DepthCorrectionFit TrackingPipeline::fit_correction_along_rays(const Frame& frame, const std::vector<Vec3>& tool_camera,
-                                                               const SphereRegion& region) const {
-    // ToF errs along each pixel's ray, so each tool point is paired with what the sensor
-    // measured on its own ray (the median range of a 5x5 pixel window, against the noise):
-    // pairing with the nearest measured point instead leaves the shift along the surface
-    // undetermined, and on a gently curved back that is most of an oblique view's bias.
-    std::vector<Vec3> measured, tool;
-    for (const Vec3& L : tool_camera) {
-        const auto px = camera_->project(L);
-        if (!px) continue;
-        const int u0 = static_cast<int>(std::lround(px->x())), v0 = static_cast<int>(std::lround(px->y()));
-        std::vector<double> ranges;
-        for (int v = v0 - 2; v <= v0 + 2; ++v)
-            for (int u = u0 - 2; u <= u0 + 2; ++u) {
-                if (u < 0 || v < 0 || u >= frame.width || v >= frame.height) continue;
-                const std::uint16_t d = frame.depth_at(u, v);
-                if (is_valid_depth(d)) ranges.push_back(d);
-            }
-        if (ranges.size() < 5) continue;
-        std::nth_element(ranges.begin(), ranges.begin() + ranges.size() / 2, ranges.end());
-        const Vec3 m = L.normalized() * ranges[ranges.size() / 2];
-        if ((m - L).norm() > params_.correction.max_pair_distance_mm) continue;  // traced off the surface
-        measured.push_back(m);
-        tool.push_back(L);
-    }
-    // A point traced behind a nearer surface (or off it) sees another range on its ray: keep
-    // the pairs whose range error agrees with the others' median within 3 mm.
-    std::vector<double> dev;
-    for (std::size_t i = 0; i < tool.size(); ++i) dev.push_back(measured[i].norm() - tool[i].norm());
-    if (!dev.empty()) {
-        std::vector<double> sorted = dev;
-        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-        const double med = sorted[sorted.size() / 2];
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < tool.size(); ++i)
-            if (std::abs(dev[i] - med) <= 3.0) {
-                measured[k] = measured[i];
-                tool[k] = tool[i];
-                ++k;
-            }
-        measured.resize(k);
-        tool.resize(k);
-    }
-    DepthCorrectionFit fit;
-    fit.tool_points = static_cast<int>(tool_camera.size());
-    fit.paired = static_cast<int>(tool.size());
-    if (tool.size() < 3 || spread_ratios(tool).line < 0.05)
-        throw std::invalid_argument("depth correction: " + std::to_string(tool.size()) +
-                                    " tool points pair with the measured surface; need at least 3, not on one line");
-    Pose T = Pose::Identity();
-    if (params_.correction.fit_rotation) {
-        T = rigid_fit(measured, tool);
-    } else {
-        Vec3 shift = Vec3::Zero();
-        for (std::size_t i = 0; i < tool.size(); ++i) shift += tool[i] - measured[i];
-        T.translation() = shift / static_cast<double>(tool.size());
-    }
-    for (std::size_t i = 0; i < tool.size(); ++i) {
-        fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
-        fit.after.distance_mm.push_back((T * measured[i] - tool[i]).norm());
-    }
-    fit.correction = {T, region};
-    const double b = fit.before.median_mm();
-    fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
-    return fit;
-}
-
 DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const std::vector<Vec3>& tool_points,
                                                     RegionFrame points_frame) {
-    if (!frame.consistent() || frame.width != camera_->width() || frame.height != camera_->height())
-        throw std::invalid_argument("the frame does not match the camera model");
     std::vector<Vec3> tool_camera = tool_points;
     if (points_frame == RegionFrame::world) {
         const auto T_wc = T_world_camera(frame);
@@ -373,7 +302,7 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     double radius = 0.0;
     for (const auto& p : tool_camera) radius = std::max(radius, (p - centre).norm());
     const SphereRegion region{centre, radius + params_.correction_region_margin_mm};
-    DepthCorrectionFit fit = fit_correction_along_rays(frame, tool_camera, region);
+    DepthCorrectionFit fit = fit_depth_correction_along_rays(frame, *camera_, tool_camera, region, params_.correction);
     correction_ = fit.correction;
     return fit;
 }

@@ -38,7 +38,7 @@ struct ServerStats {
     std::uint64_t connections = 0, sessions = 0, rejected_busy = 0, rejected_auth = 0, protocol_errors = 0,
                   timeouts = 0;
     std::uint64_t frames_received = 0, frames_processed = 0, frames_dropped = 0, frames_overflowed = 0,
-                  poses_sent = 0, catch_up_frames = 0;
+                  catch_up_frames = 0;
     double latency_ms_median_last_s = 0.0;
     double input_fps = 0.0, processed_fps = 0.0;
     std::string state = "SEARCHING";

@@ -137,12 +137,12 @@ private:
     void search(const Frame& frame, FrameResult& out);
     void track(const Frame& frame, FrameResult& out);
     /// ICP from `start` onto the box-cropped scene; fills `out` and says whether the gate passed.
-    bool track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out);
+    /// `handover`: the first step after registration (no support to compare with yet).
+    bool track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
+                    bool handover = false);
     [[nodiscard]] std::optional<Pose> predicted_start(const Frame& frame) const;
     void accept(const Frame& frame, FrameResult& out);
     [[nodiscard]] std::optional<Pose> T_world_camera(const Frame& frame) const;
-    [[nodiscard]] DepthCorrectionFit fit_correction_along_rays(const Frame& frame, const std::vector<Vec3>& tool_camera,
-                                                               const SphereRegion& region) const;
 
     PipelineParams params_;
     std::shared_ptr<const CameraModel> camera_;
