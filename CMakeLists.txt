@@ -35,6 +35,9 @@ find_package(benchmark REQUIRED)
 # Benchmark baseline only, never the product path (Debian: libopen3d-dev).
 find_package(Open3D QUIET)
 
+# Every target can name the version (WELCOME, --version, recordings).
+add_compile_definitions(EASYREG_VERSION_STRING="${PROJECT_VERSION}")
+
 add_subdirectory(src)
 add_subdirectory(apps)
 if(EASYREG_BUILD_TESTS)

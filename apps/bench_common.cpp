@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <iostream>
 
-#include "easyreg/errors.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/core/errors.hpp"
+#include "easyreg/io/anatomy_io.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 
 namespace easyreg::cli {
 
@@ -30,14 +31,12 @@ std::vector<BenchMesh> load_bench_meshes(const std::vector<std::string>& inputs,
     std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) { return a.filename() < b.filename(); });
     std::vector<BenchMesh> out;
     for (const auto& f : files) {
-        TriangleMesh mesh = read_mesh(f);
-        if (auto msg = implausible_units_message(bounding_box(mesh.vertices), LengthUnit::millimetre)) {
-            std::cerr << "skipping " << f.filename().string() << ": " << *msg << "\n";
-            if (skipped) skipped->emplace_back(f.filename().string(), *msg);
-            continue;
+        try {
+            out.push_back({f.filename().string(), load_anatomy_mesh(f)});
+        } catch (const InputError& e) {
+            std::cerr << "skipping " << f.filename().string() << ": " << e.what() << "\n";
+            if (skipped) skipped->emplace_back(f.filename().string(), e.what());
         }
-        orient_outward(mesh);
-        out.push_back({f.filename().string(), std::move(mesh)});
     }
     if (out.empty()) throw InputError("no usable mm meshes in the given --meshes");
     return out;

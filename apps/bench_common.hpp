@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/mesh.hpp"
-#include "easyreg/stats.hpp"
+#include "easyreg/core/mesh.hpp"
+#include "easyreg/core/stats.hpp"
 
 namespace easyreg::cli {
 

@@ -1,15 +1,15 @@
 #include "cli_common.hpp"
 
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <iostream>
 
-#include "easyreg/camera_io.hpp"
-#include "easyreg/errors.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/core/errors.hpp"
 
 namespace easyreg::cli {
 
@@ -61,22 +61,6 @@ std::unique_ptr<CameraModel> load_camera_or_default(const std::string& camera_pa
     const auto table = bundled_data_dir() / "ahat" / "ahat_lut_sttar.npy";
     spdlog::debug("camera: bundled AHAT unit-ray table {}", table.string());
     return load_camera(table);
-}
-
-PointCloud load_model_cloud(const std::string& path) {
-    SurfaceData surface = read_surface(path);
-    if (surface.is_mesh()) {
-        if (auto msg = implausible_units_message(bounding_box(surface.mesh.vertices), LengthUnit::millimetre))
-            throw InputError(path + ": " + *msg);
-        orient_outward(surface.mesh);
-        return prepare_model_from_mesh(std::move(surface.mesh)).cloud;
-    }
-    if (!surface.cloud.has_normals())
-        throw InputError(path + ": a point cloud without normals; prepare the model first (easyreg prepare MESH -o MODEL.ply)");
-    if (auto msg = implausible_units_message(bounding_box(surface.cloud.points), LengthUnit::millimetre))
-        throw InputError(path + ": " + *msg);
-    if (surface.cloud.size() < 100) throw InputError(path + ": only " + std::to_string(surface.cloud.size()) + " points (a model needs at least 100)");
-    return surface.cloud;
 }
 
 }  // namespace easyreg::cli

@@ -7,8 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "easyreg/camera_model.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/core/types.hpp"
+#include "easyreg/io/anatomy_io.hpp"
 
 namespace easyreg::cli {
 
@@ -36,9 +37,6 @@ int recorded_exit_code();
 /// The AHAT camera to use: --camera if given, else the bundled real unit-ray table.
 std::unique_ptr<CameraModel> load_camera_or_default(const std::string& camera_path);
 
-/// The model to register: a prepared model cloud (PLY with normals, from `easyreg prepare`)
-/// or a mesh, prepared on the fly (mm; implausible units are refused). Throws InputError.
-easyreg::PointCloud load_model_cloud(const std::string& path);
 
 /// Where the bundled data lives (installed share/easyreg, or the source tree's data/).
 std::filesystem::path bundled_data_dir();

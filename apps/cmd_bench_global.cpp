@@ -9,11 +9,11 @@
 #include "bench_common.hpp"
 #include "cli_common.hpp"
 #include "easyreg/bench/baselines.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/global_registration.hpp"
-#include "easyreg/sim/registration_trial.hpp"
+#include "easyreg/bench/registration_trial.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -121,13 +121,14 @@ int run_bench_global(const BenchGlobalArgs& a) {
     std::map<std::string, std::vector<TrialRecord>> by_set;
     std::map<std::string, int> excluded;
     for (const auto& file : files) {
-        TriangleMesh mesh = read_mesh(file);
-        if (auto msg = implausible_units_message(bounding_box(mesh.vertices), LengthUnit::millimetre)) {
-            std::cerr << "skipping " << file.filename().string() << ": " << *msg << "\n";
-            out["skipped"][file.filename().string()] = *msg;
+        TriangleMesh mesh;
+        try {
+            mesh = load_anatomy_mesh(file);
+        } catch (const InputError& e) {
+            std::cerr << "skipping " << file.filename().string() << ": " << e.what() << "\n";
+            out["skipped"][file.filename().string()] = e.what();
             continue;
         }
-        orient_outward(mesh);
         const PointCloud model = prepare_model_from_mesh(mesh).cloud;
         const GlobalRegistration reg(model);
         GlobalRegistrationParams uniform_params;
@@ -159,7 +160,7 @@ int run_bench_global(const BenchGlobalArgs& a) {
                 }
                 auto run = [&](const GlobalRegistration& g) {
                     const GlobalResult r = g.register_scene(trial.scene_camera);
-                    const auto e = sim::pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
+                    const auto e = pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
                     return TrialRecord{r.valid, e.rotation_deg < 5.0 && e.translation_mm < 5.0, e.rotation_deg,
                                        e.translation_mm, r.timings};
                 };
@@ -174,7 +175,7 @@ int run_bench_global(const BenchGlobalArgs& a) {
                     for (const auto& name : baseline_names) {
                         const auto b = bench::run_baseline(name, reg.model_features(), scene_features,
                                                            1.5 * reg.params().scene_features.voxel_mm);
-                        const auto e = sim::pose_error(b.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
+                        const auto e = pose_error(b.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
                         TrialRecord br{b.returned, e.rotation_deg < 5.0 && e.translation_mm < 5.0, e.rotation_deg,
                                        e.translation_mm, {}};
                         br.t.descriptors_ms = feature_ms;

@@ -11,8 +11,8 @@
 #include "cli_common.hpp"
 #include "easyreg/bench/icp_baselines.hpp"
 #include "easyreg/bench/icp_pairs.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/icp.hpp"
 #include "svg_plot.hpp"
 

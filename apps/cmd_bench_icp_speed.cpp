@@ -7,8 +7,8 @@
 
 #include "cli_common.hpp"
 #include "easyreg/bench/icp_baselines.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/icp.hpp"
 
 namespace easyreg::cli {
@@ -22,8 +22,7 @@ struct SpeedCase {
 
 const SpeedCase& speed_case() {
     static const SpeedCase c = [] {
-        TriangleMesh mesh = read_mesh(bundled_data_dir() / "spine_lumbar_L1-L5_vhm.ply");
-        orient_outward(mesh);
+        const TriangleMesh mesh = load_anatomy_mesh(bundled_data_dir() / "spine_lumbar_L1-L5_vhm.ply");
         SpeedCase s;
         s.model = prepare_model_from_mesh(mesh).cloud;
         SamplingParams sp;

@@ -11,11 +11,11 @@
 
 #include "bench_common.hpp"
 #include "cli_common.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/net/server.hpp"
-#include "easyreg/net/simulated_headset.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/scenario.hpp"
 
 namespace easyreg::cli {
@@ -26,33 +26,30 @@ struct BenchSessionArgs {
     int runs = 3, frames = -1;
 };
 
-/// The figures with targets, pulled out of one session report (null → NaN).
-std::map<std::string, double> key_figures(const nlohmann::json& r) {
-    auto num = [](const nlohmann::json& j) { return j.is_number() ? j.get<double>() : std::nan(""); };
-    const auto& t = r["tracking"];
+/// The figures with targets, from one session report (none → NaN).
+std::map<std::string, double> key_figures(const session::SessionReport& r) {
+    auto num = [](const auto& v) { return v ? static_cast<double>(*v) : std::nan(""); };
     std::map<std::string, double> k = {
-        {"first_tracking_s", num(r["registration"]["first_tracking_s"])},
-        {"registration_ms", num(r["registration"]["time_ms"])},
-        {"latency_median_ms", num(t["latency_ms"]["median"])},
-        {"latency_p99_ms", num(t["latency_ms"]["p99"])},
-        {"translation_median_mm", num(t["translation_error_mm"]["median"])},
-        {"rotation_median_deg", num(t["rotation_error_deg"]["median"])},
-        {"translation_p95_mm", num(t["translation_error_mm"]["p95"])},
-        {"dropped_frames", num(r["frames"]["dropped"])},
-        {"lost_frames", num(t["lost_frames"])},
-        {"wrong_but_tracking", num(t["wrong_but_tracking"])},
+        {"first_tracking_s", num(r.registration.first_tracking_s)},
+        {"registration_ms", num(r.registration.time_ms)},
+        {"latency_median_ms", num(r.latency_ms.median)},
+        {"latency_p99_ms", num(r.latency_ms.p99)},
+        {"translation_median_mm", num(r.translation_error_mm.median)},
+        {"rotation_median_deg", num(r.rotation_error_deg.median)},
+        {"translation_p95_mm", num(r.translation_error_mm.p95)},
+        {"dropped_frames", static_cast<double>(r.frames_dropped)},
+        {"lost_frames", static_cast<double>(r.lost_frames)},
+        {"wrong_but_tracking", static_cast<double>(r.wrong_but_tracking)},
     };
-    if (!r["occlusions"].empty()) {
-        k["lost_after_frames"] = num(r["occlusions"][0]["lost_after_frames"]);
-        k["tracking_again_after_s"] = num(r["occlusions"][0]["tracking_again_after_s"]);
+    if (!r.occlusions.empty()) {
+        k["lost_after_frames"] = num(r.occlusions[0].lost_after_frames);
+        k["tracking_again_after_s"] = num(r.occlusions[0].tracking_again_after_s);
     }
     return k;
 }
 
 int run_bench_session(const BenchSessionArgs& a) {
-    TriangleMesh mesh = read_mesh(a.model);
-    if (auto msg = implausible_units_message(bounding_box(mesh.vertices), LengthUnit::millimetre)) throw InputError(*msg);
-    orient_outward(mesh);
+    const TriangleMesh mesh = load_anatomy_mesh(a.model);
     const PointCloud model = prepare_model_from_mesh(mesh).cloud;
     std::shared_ptr<const CameraModel> camera = load_camera_or_default("");
     sim::Scenario sc;
@@ -66,11 +63,11 @@ int run_bench_session(const BenchSessionArgs& a) {
     const sim::Simulator simulator(mesh, *camera, sc);
 
     TrackingPipeline pipeline(model, camera);
-    net::SessionProcessor processor(pipeline);
+    session::SessionCore core(pipeline);
     net::ServerConfig config;
     config.port = 0;
     config.model_points = static_cast<std::uint32_t>(model.size());
-    net::Server server(config, processor);
+    net::Server server(config, core);
     server.start();
     spdlog::set_level(spdlog::level::warn);  // the server's status lines would drown the table
 
@@ -83,8 +80,8 @@ int run_bench_session(const BenchSessionArgs& a) {
         o.port = server.port();
         o.seed = 7 + static_cast<std::uint64_t>(run);
         const auto s = net::run_simulated_headset(simulator, model, *camera, camera, o);
-        const auto report = nlohmann::json::parse(net::session_report_json(s.frames, s.context));
-        out["runs"].push_back(report);
+        const session::SessionReport report = session::score_session(s.frames, s.context);
+        out["runs"].push_back(session::report_to_json(report));
         const auto k = key_figures(report);
         std::cout << "run " << run + 1 << ":";
         for (const auto& [name, v] : k) {

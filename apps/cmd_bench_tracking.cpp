@@ -7,13 +7,13 @@
 
 #include "bench_common.hpp"
 #include "cli_common.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/frame_cloud.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_box_crop.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_box_crop.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/icp.hpp"
-#include "easyreg/sim/registration_trial.hpp"
+#include "easyreg/bench/registration_trial.hpp"
 #include "easyreg/sim/sensor_model.hpp"
 #include "easyreg/sim/simulator.hpp"
 
@@ -48,8 +48,7 @@ sim::Scenario moving_scenario(const TriangleMesh& mesh, const BenchTrackingArgs&
 }
 
 IcpMethod method_by_name(const std::string& name) {
-    for (IcpMethod m : all_icp_methods())
-        if (method_name(m) == name) return m;
+    if (const auto m = icp_method_named(name)) return *m;
     throw UsageError("unknown method '" + name + "'");
 }
 
@@ -72,9 +71,7 @@ nlohmann::json summary(const Track& t) {
 
 int run_bench_tracking(const BenchTrackingArgs& a) {
     const auto camera = load_camera_or_default(a.camera);
-    TriangleMesh mesh = read_mesh(a.model);
-    if (auto msg = implausible_units_message(bounding_box(mesh.vertices), LengthUnit::millimetre)) throw InputError(*msg);
-    orient_outward(mesh);
+    const TriangleMesh mesh = load_anatomy_mesh(a.model);
     IcpTarget model(prepare_model_from_mesh(mesh).cloud);  // built once, as the server does
     const auto tg = Clock::now();
     if (a.grid_cell_factor > 0) model.build_surface_grid(10.0, a.grid_cell_factor);
@@ -124,7 +121,7 @@ int run_bench_tracking(const BenchTrackingArgs& a) {
             const RefineResult r = refine(model, scene, start, tracking_params(t.method));
             t.time_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t1).count());
             t.T_camera_model = r.T_camera_model;
-            const auto e = sim::pose_error(r.T_camera_model, truth[f], box.center());
+            const auto e = pose_error(r.T_camera_model, truth[f], box.center());
             t.trans_mm.push_back(e.translation_mm);
             t.rot_deg.push_back(e.rotation_deg);
             t.points.push_back(static_cast<double>(scene.size()));

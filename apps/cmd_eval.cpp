@@ -7,9 +7,9 @@
 
 #include "bench_common.hpp"
 #include "cli_common.hpp"
-#include "easyreg/depth_accuracy.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/recording.hpp"
+#include "easyreg/core/depth_accuracy.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/recording.hpp"
 #include "svg_plot.hpp"
 
 namespace easyreg::cli {

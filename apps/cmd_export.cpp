@@ -2,9 +2,9 @@
 #include <iostream>
 
 #include "cli_common.hpp"
-#include "easyreg/frame_cloud.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/recording.hpp"
+#include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/io/recording.hpp"
 
 namespace easyreg::cli {
 namespace {

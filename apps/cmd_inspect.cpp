@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.hpp"
-#include "easyreg/recording_summary.hpp"
+#include "easyreg/io/recording_summary.hpp"
 
 namespace easyreg::cli {
 namespace {

@@ -3,8 +3,8 @@
 #include <sstream>
 
 #include "cli_common.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 
 namespace easyreg::cli {
 namespace {

@@ -1,18 +1,18 @@
-// easyreg replay REC.ereg --model MODEL: the server's pipeline offline on a recording, the same
-// code path as `serve`; a recording made by `serve --record` replays to the served poses.
+// easyreg replay REC.ereg --model MODEL: a recording through the session core, the loop
+// `serve` runs; a recording made by `serve --record` replays to the served poses.
 #include <spdlog/spdlog.h>
 
-#include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
-#include <thread>
 
 #include "cli_common.hpp"
-#include "easyreg/depth_correction_io.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/net/session_processor.hpp"
-#include "easyreg/net/session_report.hpp"
-#include "pipeline_config.hpp"
+#include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/net/log_sink.hpp"
+#include "easyreg/net/session_config.hpp"
+#include "easyreg/session/poses_sink.hpp"
+#include "easyreg/session/recording_source.hpp"
+#include "easyreg/session/report.hpp"
+#include "easyreg/session/session_core.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -23,81 +23,40 @@ struct ReplayArgs {
     bool realtime = false, all_frames = false;
 };
 
-nlohmann::json pose_line(const FrameResult& r) {
-    nlohmann::json T = nlohmann::json::array();
-    for (int i = 0; i < 12; ++i) T.push_back(r.T_camera_model.matrix()(i / 4, i % 4));
-    return {{"sequence", r.frame_sequence}, {"state", state_name(r.state)}, {"reason", reason_name(r.reason)},
-            {"pose_valid", r.pose_valid}, {"T_camera_model", T}, {"rmse_mm", r.rmse_mm},
-            {"inlier_fraction", r.inlier_fraction}, {"processing_ms", r.processing_ms}};
-}
-
 int run_replay(const ReplayArgs& a) {
-    SessionConfig config;
-    if (!a.config.empty()) apply_config_file(a.config, config);
-    RecordingReader reader(a.recording);
+    net::SessionConfig config;
+    if (!a.config.empty()) net::apply_config_file(a.config, config);
+    if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
+    session::RecordingSource source(a.recording, {a.realtime, a.all_frames});
     const PointCloud model = load_model_cloud(a.model);
-    std::shared_ptr<const CameraModel> camera(&reader.camera(), [](const CameraModel*) {});
-    TrackingPipeline pipeline(model, camera, config.pipeline);
+    TrackingPipeline pipeline(model, source.camera(), config.pipeline);
+    if (source.T_rig_camera()) pipeline.set_T_rig_camera(*source.T_rig_camera());
     if (!a.correction.empty()) pipeline.set_correction(load_depth_correction(a.correction));
-    if (!a.roi.empty()) {
-        if (a.roi.size() != 4 || a.roi[3] <= 0) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
-        pipeline.set_region(SphereRegion{Vec3(a.roi[0], a.roi[1], a.roi[2]), a.roi[3]}, RegionFrame::camera);
-    }
-    net::SessionProcessor processor(pipeline);
-    const auto events = net::read_events(a.recording);
-    std::size_t next_event = 0;
-    std::ofstream poses;
-    if (!a.poses.empty()) {
-        poses.open(a.poses, std::ios::trunc);
-        if (!poses) throw OutputError(a.poses + ": cannot write");
-    }
-    std::vector<net::FrameOutcome> outcomes;
-    bool have_truth = false;
-    std::uint64_t index = 0, skipped = 0;
-    std::optional<std::int64_t> first_ticks;
+    if (!a.roi.empty()) pipeline.set_region(SphereRegion{Vec3(a.roi[0], a.roi[1], a.roi[2]), a.roi[3]}, RegionFrame::camera);
+
+    session::SessionCore core(pipeline);
+    core.add_sink(std::make_shared<net::LogSink>(), {"log", 4});
+    auto report = std::make_shared<session::ReportSink>();
+    core.add_sink(report, {"report", 16});
+    if (!a.poses.empty()) core.add_sink(std::make_shared<session::PosesJsonlSink>(a.poses), {"poses", 16});
+
     const auto t0 = std::chrono::steady_clock::now();
-    while (auto rec = reader.next()) {
-        for (; next_event < events.size() && events[next_event].before_frame <= index; ++next_event)
-            processor.apply(events[next_event].event);
-        ++index;
-        if (rec->server_dropped && !a.all_frames) {
-            ++skipped;
-            continue;
-        }
-        if (!first_ticks) first_ticks = rec->frame.host_ticks;
-        const double t_s = (rec->frame.host_ticks - *first_ticks) * 1e-7;
-        if (a.realtime) std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                               std::chrono::duration<double>(t_s)));
-        const FrameResult r = processor.process(rec->frame);
-        for (const auto& s : processor.take_status()) spdlog::info("status: {}", s);
-        if (poses.is_open()) poses << pose_line(r).dump() << "\n";
-        net::FrameOutcome o;
-        o.sequence = r.frame_sequence;
-        o.t_s = t_s;
-        o.T_camera_model_truth = rec->T_camera_model_truth;
-        have_truth = have_truth || rec->T_camera_model_truth.has_value();
-        o.answered = true;
-        o.state = r.state;
-        o.reason = r.reason;
-        o.registered = r.registered;
-        o.pose_valid = r.pose_valid;
-        o.T_camera_model = r.T_camera_model;
-        o.server_latency_ms = r.processing_ms;
-        o.answered_s = t_s + r.processing_ms * 1e-3;
-        outcomes.push_back(o);
-    }
-    if (reader.damage().any()) spdlog::warn("{}: {}", a.recording, reader.damage().describe());
+    core.run(source);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    if (source.damage().any()) spdlog::warn("{}: {}", a.recording, source.damage().describe());
     const auto& c = pipeline.counters();
-    std::cout << "replayed " << outcomes.size() << " frames in " << wall_s << " s (" << skipped
-              << " the server had dropped, skipped): tracked " << c.tracked << ", registrations " << c.registrations
-              << " (" << c.registrations_failed << " failed), recoveries " << c.recoveries << "\n";
-    if (!a.json.empty() || have_truth) {
-        net::ReportContext ctx;
+    std::cout << "replayed " << core.lifetime_counts().frames_processed << " frames in " << wall_s << " s ("
+              << source.dropped_at_source() << " the server had dropped, skipped): tracked " << c.tracked
+              << ", registrations " << c.registrations << " (" << c.registrations_failed << " failed), recoveries "
+              << c.recoveries << "\n";
+    if (!a.json.empty() || report->has_truth()) {
+        session::ReportContext ctx;
         ctx.model_centre = bounding_box(model.points).center();
-        const std::string report = net::session_report_json(outcomes, ctx);
-        if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << report << "\n"; });
-        if (have_truth) std::cout << report << "\n";
+        ctx.registration_ms = report->registration_ms();
+        const std::string text = session::report_to_json(session::score_session(report->outcomes(), ctx)).dump(2);
+        if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << text << "\n"; });
+        if (report->has_truth()) std::cout << text << "\n";
     }
     return kOk;
 }
@@ -111,7 +70,7 @@ void register_replay(CLI::App& app) {
     cmd->add_option("recording", args->recording, "the .ereg recording")->required()->check(CLI::ExistingFile);
     cmd->add_option("--model", args->model, "prepared model (PLY with normals) or a mesh, mm")->required()->check(CLI::ExistingFile);
     cmd->add_option("--json", args->json, "write the session report (docs/benchmarks.md keys)");
-    cmd->add_option("--poses", args->poses, "write every frame's result as JSON lines");
+    cmd->add_option("--poses", args->poses, "write every processed frame's result as JSON lines (docs/cli.md)");
     cmd->add_option("--correction", args->correction, "region depth correction file")->check(CLI::ExistingFile);
     cmd->add_option("--roi", args->roi, "region X,Y,Z,RADIUS in the camera frame, mm (a served recording carries its own)")
         ->delimiter(',')->expected(4);

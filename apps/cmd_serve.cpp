@@ -9,9 +9,11 @@
 #include <thread>
 
 #include "cli_common.hpp"
-#include "easyreg/depth_correction_io.hpp"
+#include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/net/log_sink.hpp"
 #include "easyreg/net/server.hpp"
-#include "pipeline_config.hpp"
+#include "easyreg/net/session_config.hpp"
+#include "easyreg/session/recording_sink.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -29,7 +31,7 @@ struct ServeArgs {
 };
 
 int run_serve(const ServeArgs& a) {
-    SessionConfig config;
+    net::SessionConfig config;
     if (!a.config.empty()) apply_config_file(a.config, config);
     const PointCloud model = load_model_cloud(a.model);
     std::shared_ptr<const CameraModel> camera = load_camera_or_default(a.camera);
@@ -39,9 +41,18 @@ int run_serve(const ServeArgs& a) {
         pipeline.set_correction(load_depth_correction(a.correction));
         spdlog::info("depth correction {} applies to its region", a.correction);
     }
-    const nlohmann::json meta = {{"source", "easyreg serve"}, {"model", std::filesystem::path(a.model).filename().string()},
-                                 {"correction", a.correction}};
-    net::SessionProcessor processor(pipeline, a.record, meta.dump());
+    session::SessionCore core(pipeline, {config.server.status_interval_s});
+    core.add_sink(std::make_shared<net::LogSink>(), {"log", 4});
+    std::shared_ptr<session::RecordingSink> recorder;
+    if (!a.record.empty()) {
+        const nlohmann::json meta = {{"source", "easyreg serve " EASYREG_VERSION_STRING},
+                                     {"model", std::filesystem::path(a.model).filename().string()},
+                                     {"correction", a.correction}};
+        recorder = std::make_shared<session::RecordingSink>(
+            a.record, meta.dump(), [&core](session::StatusEvent e) { core.report(std::move(e)); });
+        // About 6 s of frames (1 MB each) may wait for a slow disk before the oldest is lost.
+        core.add_sink(recorder, {"recording", 256});
+    }
 
     net::ServerConfig& sc = config.server;
     sc.bind = a.bind;
@@ -53,7 +64,7 @@ int run_serve(const ServeArgs& a) {
     sc.camera_height = camera->height();
     std::unique_ptr<net::Server> server;
     try {
-        server = std::make_unique<net::Server>(sc, processor);
+        server = std::make_unique<net::Server>(sc, core);
     } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
     }
@@ -74,7 +85,11 @@ int run_serve(const ServeArgs& a) {
     spdlog::info("frames received {}, processed {}, dropped {} (+{} overflowed), sessions {}, protocol errors {}, timeouts {}",
                  s.frames_received, s.frames_processed, s.frames_dropped, s.frames_overflowed, s.sessions, s.protocol_errors,
                  s.timeouts);
-    if (!a.record.empty()) spdlog::info("recording {} closed: {} frames", a.record, processor.frames_recorded());
+    for (const auto& c : core.sink_counts())
+        if (c.frames_dropped > 0 || c.failures > 0)
+            spdlog::warn("sink {}: {} frames delivered, {} dropped (it fell behind), {} failures", c.name, c.frames_delivered,
+                         c.frames_dropped, c.failures);
+    if (recorder) spdlog::info("recording {} closed: {} frames", a.record, recorder->frames_recorded());
     return kOk;
 }
 

@@ -8,11 +8,12 @@
 #include <sstream>
 
 #include "cli_common.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
-#include "easyreg/recording.hpp"
-#include "easyreg/net/simulated_headset.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/json_codec.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
+#include "easyreg/io/recording.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/simulator.hpp"
 
 namespace easyreg::cli {
@@ -53,9 +54,9 @@ int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::s
     const PointCloud model = prepare_model_from_mesh(mesh).cloud;
     const sim::Simulator simulator(mesh, *camera, scenario);
     const bool tty = isatty(STDERR_FILENO);
-    net::SimulatedSession session;
+    net::SimulatedSession played;
     try {
-        session = net::run_simulated_headset(simulator, model, *camera, o.send_camera ? camera : nullptr, o,
+        played = net::run_simulated_headset(simulator, model, *camera, o.send_camera ? camera : nullptr, o,
                                              [&](const std::string& m) { if (tty) std::cerr << "\r" << m << "   " << std::flush; });
     } catch (const std::runtime_error& e) {
         if (tty) std::cerr << "\n";
@@ -63,12 +64,12 @@ int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::s
         return kFailed;
     }
     if (tty) std::cerr << "\n";
-    for (const auto& e : session.errors) spdlog::warn("server ERROR {}: {}", net::error_code_name(e.code), e.text);
-    for (const auto& s : session.status) {
+    for (const auto& e : played.errors) spdlog::warn("server ERROR {}: {}", net::error_code_name(e.code), e.text);
+    for (const auto& s : played.status) {
         const auto j = nlohmann::json::parse(s, nullptr, false);
         if (j.is_object() && j.value("event", "") != "status") spdlog::info("server: {}", s);
     }
-    const std::string report = net::session_report_json(session.frames, session.context);
+    const std::string report = session::report_to_json(session::score_session(played.frames, played.context)).dump(2);
     if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << report << "\n"; });
     std::cout << report << "\n";
     return kOk;
@@ -76,11 +77,7 @@ int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::s
 
 int run_simulate(const SimulateArgs& a) {
     const LengthUnit unit = a.units == "m" ? LengthUnit::metre : LengthUnit::millimetre;
-    TriangleMesh mesh = read_mesh(a.mesh);
-    if (auto msg = implausible_units_message(bounding_box(mesh.vertices), unit))
-        throw InputError(a.mesh + ": " + *msg);
-    scale_mesh(mesh, to_mm_factor(unit));
-    orient_outward(mesh);
+    const TriangleMesh mesh = load_anatomy_mesh(a.mesh, unit);
     std::shared_ptr<const CameraModel> camera = load_camera_or_default(a.camera);
 
     sim::Scenario scenario;
@@ -107,6 +104,7 @@ int run_simulate(const SimulateArgs& a) {
                            {"fps", scenario.fps},
                            {"frames", scenario.frames},
                            {"seed", scenario.seed},
+                           {"T_rig_camera", pose_to_json(scenario.T_rig_camera)},
                            {"scenario", nlohmann::json::parse(scenario_text)}};
     // Write to a temporary name and rename at the end: a failed run leaves no half recording.
     const std::filesystem::path tmp = a.output + ".partial";

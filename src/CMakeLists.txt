@@ -5,6 +5,7 @@ add_library(easyreg_core STATIC
   core/camera_fov.cpp
   core/depth_accuracy.cpp
   core/camera_model.cpp
+  core/depth_correction.cpp
   core/frame_cloud.cpp
   core/geometry.cpp
   core/image.cpp
@@ -25,14 +26,16 @@ add_library(easyreg_io STATIC
   io/crc32.cpp
   io/depth_correction_io.cpp
   io/file_util.cpp
+  io/anatomy_io.cpp
   io/image_io.cpp
+  io/json_codec.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
   io/ply_io.cpp
   io/recording.cpp
   io/recording_summary.cpp
   io/stl_obj_io.cpp)
-target_link_libraries(easyreg_io PUBLIC easyreg_core PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB ${PCL_LIBRARIES}
+target_link_libraries(easyreg_io PUBLIC easyreg_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB ${PCL_LIBRARIES}
   opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(easyreg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_io PRIVATE ${PCL_DEFINITIONS})
@@ -40,13 +43,19 @@ target_compile_options(easyreg_io PRIVATE ${EASYREG_WARNINGS})
 
 # The AHAT simulator.
 add_library(easyreg_sim STATIC
-  sim/registration_trial.cpp
   sim/scenario.cpp
   sim/scenario_json.cpp
   sim/sensor_model.cpp
   sim/simulator.cpp)
-target_link_libraries(easyreg_sim PUBLIC easyreg_core PRIVATE nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_link_libraries(easyreg_sim PUBLIC easyreg_core PRIVATE easyreg_io OpenMP::OpenMP_CXX)
 target_compile_options(easyreg_sim PRIVATE ${EASYREG_WARNINGS})
+
+# Eigen -> PCL conversions for the .cpp files that call PCL (registration, baselines): a
+# header-only internal target, so PCL types never reach include/easyreg/.
+add_library(easyreg_pcl_convert INTERFACE)
+target_include_directories(easyreg_pcl_convert INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/pcl_convert)
+target_include_directories(easyreg_pcl_convert SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+target_link_libraries(easyreg_pcl_convert INTERFACE easyreg_core)
 
 # Registration: the TLS solver (own), features and matching (PCL inside the .cpp files).
 add_library(easyreg_registration STATIC
@@ -65,14 +74,15 @@ add_library(easyreg_registration STATIC
   registration/sparse_icp.cpp
   registration/robust_estimators.cpp
   registration/tls_solver.cpp)
-target_link_libraries(easyreg_registration PUBLIC easyreg_core PRIVATE ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+target_link_libraries(easyreg_registration PUBLIC easyreg_core PRIVATE easyreg_pcl_convert ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
 target_include_directories(easyreg_registration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_registration PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(easyreg_registration PRIVATE ${EASYREG_WARNINGS})
 
 # Benchmark baselines (never in the product path): PCL, and Open3D when it is installed.
-add_library(easyreg_baselines STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp)
-target_link_libraries(easyreg_baselines PUBLIC easyreg_core easyreg_registration PRIVATE ${PCL_LIBRARIES})
+add_library(easyreg_baselines STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp
+  bench/registration_trial.cpp)
+target_link_libraries(easyreg_baselines PUBLIC easyreg_core easyreg_registration easyreg_sim PRIVATE easyreg_pcl_convert ${PCL_LIBRARIES})
 target_include_directories(easyreg_baselines SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_baselines PRIVATE ${PCL_DEFINITIONS})
 if(Open3D_FOUND)
@@ -99,17 +109,36 @@ add_library(easyreg_protocol STATIC net/protocol.cpp)
 target_link_libraries(easyreg_protocol PUBLIC easyreg_core PRIVATE easyreg_io)
 target_compile_options(easyreg_protocol PRIVATE ${EASYREG_WARNINGS})
 
-# The server, the headset client, the session processor (recording, events) and the simulated headset.
+# The session core: frame sources -> the tracking pipeline -> result sinks, and the sources
+# and sinks that need no network (recordings, poses JSONL, the session report). No logging.
+add_library(easyreg_session STATIC
+  session/events_file.cpp
+  session/poses_sink.cpp
+  session/recording_sink.cpp
+  session/recording_source.cpp
+  session/report.cpp
+  session/session_core.cpp
+  session/sink_runner.cpp
+  session/status.cpp)
+target_link_libraries(easyreg_session PUBLIC easyreg_tracking easyreg_io easyreg_protocol Threads::Threads)
+target_compile_options(easyreg_session PRIVATE ${EASYREG_WARNINGS})
+
+# The server (a protocol source and the headset's POSE/STATUS sink), the headset client and
+# the session configuration file.
 add_library(easyreg_net STATIC
   net/client.cpp
+  net/headset_sink.cpp
+  net/log_sink.cpp
   net/server.cpp
-  net/session_processor.cpp
-  net/session_report.cpp
-  net/simulated_headset.cpp
+  net/session_config.cpp
   net/socket.cpp)
-target_link_libraries(easyreg_net PUBLIC easyreg_protocol easyreg_tracking easyreg_io easyreg_sim Threads::Threads
-  PRIVATE spdlog::spdlog nlohmann_json::nlohmann_json)
+target_link_libraries(easyreg_net PUBLIC easyreg_protocol easyreg_session Threads::Threads PRIVATE spdlog::spdlog)
 target_compile_options(easyreg_net PRIVATE ${EASYREG_WARNINGS})
+
+# Test and demo harness (never in the server): a simulated HoloLens 2 over a real socket.
+add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_source.cpp)
+target_link_libraries(easyreg_sim_headset PUBLIC easyreg_sim easyreg_net easyreg_session)
+target_compile_options(easyreg_sim_headset PRIVATE ${EASYREG_WARNINGS})
 
 # libFuzzer target for the message decoder, where clang is the compiler:
 #   CC=clang CXX=clang++ cmake -DEASYREG_FUZZ=ON ...; build/src/fuzz_protocol -max_total_time=60

@@ -17,7 +17,7 @@ add_executable(easyreg_tests
   test_tls_solver.cpp
   test_protocol.cpp
   test_server.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration easyreg_tracking easyreg_net easyreg_protocol
+target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration easyreg_tracking easyreg_net easyreg_sim_headset easyreg_protocol
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE

@@ -6,7 +6,7 @@
 
 #include "easyreg/calibration/extrinsics.hpp"
 #include "easyreg/calibration/intrinsics.hpp"
-#include "easyreg/image_io.hpp"
+#include "easyreg/io/image_io.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -161,10 +161,10 @@ TEST(Intrinsics, YamlRoundTripsIntoACameraModel) {
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "easyreg/camera_io.hpp"
-#include "easyreg/image.hpp"
-#include "easyreg/recording.hpp"
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/core/image.hpp"
+#include "easyreg/io/recording.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 #include "easyreg/sim/simulator.hpp"
 
 namespace easyreg {
@@ -315,10 +315,10 @@ TEST(SimulatedAhatChessboard, IntrinsicsFromAnAhatRecordingThroughTheCli) {
 }  // namespace
 }  // namespace easyreg
 
-#include "easyreg/depth_accuracy.hpp"
-#include "easyreg/depth_correction.hpp"
-#include "easyreg/depth_correction_io.hpp"
-#include "easyreg/frame_cloud.hpp"
+#include "easyreg/core/depth_accuracy.hpp"
+#include "easyreg/registration/depth_correction.hpp"
+#include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/core/frame_cloud.hpp"
 
 namespace easyreg {
 namespace {

@@ -4,8 +4,8 @@
 #include <fstream>
 #include <random>
 
-#include "easyreg/camera_io.hpp"
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -180,7 +180,7 @@ TEST(CameraIo, DamagedFilesAreRefusedWithTheReason) {
 }  // namespace
 }  // namespace easyreg
 
-#include "easyreg/image_io.hpp"
+#include "easyreg/io/image_io.hpp"
 
 namespace easyreg {
 namespace {

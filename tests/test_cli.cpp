@@ -10,10 +10,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "easyreg/frame_cloud.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/raycast.hpp"
-#include "easyreg/recording.hpp"
+#include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/raycast.hpp"
+#include "easyreg/io/recording.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {

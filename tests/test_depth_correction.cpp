@@ -4,12 +4,12 @@
 #include <fstream>
 #include <random>
 
-#include "easyreg/camera_fov.hpp"
-#include "easyreg/depth_correction.hpp"
-#include "easyreg/depth_correction_io.hpp"
-#include "easyreg/errors.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/core/camera_fov.hpp"
+#include "easyreg/registration/depth_correction.hpp"
+#include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/core/errors.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {

@@ -4,7 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "easyreg/frame_cloud.hpp"
+#include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/sim/simulator.hpp"
 #include "test_support.hpp"
 

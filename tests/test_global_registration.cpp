@@ -3,10 +3,10 @@
 // table plane, partial view at 300-700 mm), no initial guess.
 #include <gtest/gtest.h>
 
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/global_registration.hpp"
-#include "easyreg/sim/registration_trial.hpp"
+#include "easyreg/bench/registration_trial.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -35,7 +35,7 @@ TEST_P(GlobalRegistrationOnAnatomy, FindsTheAnatomyOrSaysItDidNot) {
     for (const auto& spec : specs) {
         const sim::Trial trial = sim::make_trial(mesh, test::ahat_camera(), spec);
         const GlobalResult r = reg.register_scene(trial.scene_camera);
-        const auto e = sim::pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
+        const auto e = pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
         const bool right = e.rotation_deg < 5.0 && e.translation_mm < 5.0;
         if (r.valid) {
             EXPECT_TRUE(right) << mc.file << " at " << spec.distance_mm << " mm: a wrong pose reported valid ("

@@ -5,8 +5,9 @@
 #include <random>
 
 #include "easyreg/bench/icp_pairs.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/core/stats.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/icp.hpp"
 #include "test_support.hpp"
 
@@ -102,10 +103,7 @@ TEST(Icp, EveryMethodRecoversANoiseFreePairExactly) {
     }
 }
 
-double median_of(std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-}
+double median_of(std::vector<double> v) { return easyreg::median(std::move(v)); }
 
 // Median over 5 random pairs of the RMSE of the source points against the true transform.
 double median_error(IcpMethod m, double overlap, double rotation_deg) {

@@ -3,7 +3,7 @@
 
 #include <fstream>
 
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {

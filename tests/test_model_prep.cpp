@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {

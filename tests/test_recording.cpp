@@ -3,8 +3,8 @@
 
 #include <fstream>
 
-#include "easyreg/recording.hpp"
-#include "easyreg/recording_summary.hpp"
+#include "easyreg/io/recording.hpp"
+#include "easyreg/io/recording_summary.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {

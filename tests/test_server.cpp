@@ -7,11 +7,13 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/model_prep.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/model_prep.hpp"
 #include "easyreg/net/client.hpp"
 #include "easyreg/net/server.hpp"
-#include "easyreg/net/simulated_headset.hpp"
+#include "easyreg/session/recording_sink.hpp"
+#include "easyreg/session/recording_source.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/scenario.hpp"
 #include "test_support.hpp"
 
@@ -53,16 +55,31 @@ ServerConfig fast_config() {
     return c;
 }
 
-/// A server on a free loopback port with its own pipeline.
+/// Every processed frame's full result, as the session core handed it to its sinks.
+struct CollectingSink : session::SessionSink {
+    void on_frame(const session::SessionFrame& f) override {
+        std::lock_guard lock(mutex);
+        if (f.result) results.push_back(*f.result);
+    }
+    std::mutex mutex;
+    std::vector<FrameResult> results;
+};
+
+/// A server on a free loopback port with its own pipeline and session core (recording to
+/// `record` if given, collecting every result).
 struct Harness {
     explicit Harness(ServerConfig config = fast_config(), std::filesystem::path record = {})
-        : pipeline(shared().model, shared().camera), processor(pipeline, std::move(record)), server(config, processor) {
-        server.start();
+        : pipeline(shared().model, shared().camera), core(pipeline, {config.status_interval_s}) {
+        if (!record.empty()) core.add_sink(std::make_shared<session::RecordingSink>(record), {"recording", 256});
+        core.add_sink(collected, {"collect", 1000});
+        server = std::make_unique<Server>(config, core);
+        server->start();
     }
-    ~Harness() { server.stop(); }
+    ~Harness() { server->stop(); }
     TrackingPipeline pipeline;
-    SessionProcessor processor;
-    Server server;
+    session::SessionCore core;
+    std::shared_ptr<CollectingSink> collected = std::make_shared<CollectingSink>();
+    std::unique_ptr<Server> server;
 };
 
 Hello hello(const std::string& token = "") {
@@ -96,7 +113,7 @@ bool expect_error(Client& c, ErrorCode code, std::chrono::milliseconds within = 
 
 /// A fresh client says HELLO, sends one frame and gets its POSE: the server is serving.
 void expect_serving(Harness& h, std::uint64_t sequence = 1000) {
-    Client c("127.0.0.1", h.server.port());
+    Client c("127.0.0.1", h.server->port());
     ASSERT_NO_THROW(say_hello(c, hello()));
     Frame f = shared().frames[0];
     f.sequence = sequence;
@@ -117,20 +134,20 @@ void expect_serving(Harness& h, std::uint64_t sequence = 1000) {
 TEST(Server, GarbageBytesGetAnErrorAndTheNextClientIsServed) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         std::vector<std::uint8_t> garbage(200);
         for (std::size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<std::uint8_t>(i * 131 + 7);
         ASSERT_TRUE(c.send_bytes(garbage));
         EXPECT_TRUE(expect_error(c, ErrorCode::bad_magic));
     }
     expect_serving(h);
-    EXPECT_EQ(h.server.stats().protocol_errors, 1u);
+    EXPECT_EQ(h.server->stats().protocol_errors, 1u);
 }
 
 TEST(Server, WrongVersionAndOversizedLengthAreRefusedFromTheHeader) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         auto bytes = encode(Ping{1}, 1);
         bytes[4] = 9;  // version 9
@@ -138,7 +155,7 @@ TEST(Server, WrongVersionAndOversizedLengthAreRefusedFromTheHeader) {
         EXPECT_TRUE(expect_error(c, ErrorCode::unsupported_version));
     }
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
         const std::uint32_t huge = 0xFFFFFF00u;
@@ -153,24 +170,24 @@ TEST(Server, WrongVersionAndOversizedLengthAreRefusedFromTheHeader) {
 TEST(Server, StalledMessageTimesOutAndTheServerGoesOn) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         const auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
         ASSERT_TRUE(c.send_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + bytes.size() / 2)));
         EXPECT_TRUE(expect_error(c, ErrorCode::timeout));  // stall timeout 0.5 s
     }
-    EXPECT_EQ(h.server.stats().timeouts, 1u);
+    EXPECT_EQ(h.server->stats().timeouts, 1u);
     expect_serving(h);
 }
 
 TEST(Server, SilentConnectionsTimeOut) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());  // never says HELLO (timeout 1 s)
+        Client c("127.0.0.1", h.server->port());  // never says HELLO (timeout 1 s)
         EXPECT_TRUE(expect_error(c, ErrorCode::timeout));
     }
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));  // then silent (idle timeout 1.5 s)
         EXPECT_TRUE(expect_error(c, ErrorCode::timeout));
     }
@@ -179,9 +196,9 @@ TEST(Server, SilentConnectionsTimeOut) {
 
 TEST(Server, ConnectionsWithoutHelloDoNotHoldTheSession) {
     Harness h;
-    Client silent("127.0.0.1", h.server.port());
+    Client silent("127.0.0.1", h.server->port());
     std::this_thread::sleep_for(100ms);
-    Client headset("127.0.0.1", h.server.port());
+    Client headset("127.0.0.1", h.server->port());
     EXPECT_NO_THROW(say_hello(headset, hello()));
     ASSERT_TRUE(headset.send(CommandMessage{Command::pause}));
     std::this_thread::sleep_for(200ms);
@@ -193,31 +210,31 @@ TEST(Server, ConnectionsWithoutHelloDoNotHoldTheSession) {
 TEST(Server, DisconnectMidFrameThenReconnect) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         const auto bytes = encode(FrameMessage{shared().frames[0]}, 1);
         ASSERT_TRUE(c.send_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + 1000)));
     }  // closed mid-frame
     std::this_thread::sleep_for(200ms);
     expect_serving(h);
-    EXPECT_EQ(h.server.stats().frames_received, 1u);  // only the reconnected client's frame
+    EXPECT_EQ(h.server->stats().frames_received, 1u);  // only the reconnected client's frame
 }
 
 TEST(Server, MessagesBeforeHelloAndServerMessagesFromTheHeadsetAreRefused) {
     Harness h;
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_TRUE(c.send(FrameMessage{shared().frames[0]}));
         EXPECT_TRUE(expect_error(c, ErrorCode::unexpected_message));
     }
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         ASSERT_TRUE(c.send(Welcome{"x", "y", 1}));
         EXPECT_TRUE(expect_error(c, ErrorCode::unexpected_message));
     }
     {
-        Client c("127.0.0.1", h.server.port());
+        Client c("127.0.0.1", h.server->port());
         ASSERT_NO_THROW(say_hello(c, hello()));
         Frame wrong = Frame::blank(256, 256, 500);
         ASSERT_TRUE(c.send(FrameMessage{wrong}));
@@ -231,33 +248,33 @@ TEST(Server, TokenIsCheckedAndRequiredBeyondLoopback) {
     c.token = "correct horse";
     Harness h(c);
     {
-        Client bad("127.0.0.1", h.server.port());
+        Client bad("127.0.0.1", h.server->port());
         ASSERT_TRUE(bad.send(hello("correct hors")));
         EXPECT_TRUE(expect_error(bad, ErrorCode::auth_failed));
     }
     {
-        Client none("127.0.0.1", h.server.port());
+        Client none("127.0.0.1", h.server->port());
         ASSERT_TRUE(none.send(hello("")));
         EXPECT_TRUE(expect_error(none, ErrorCode::auth_failed));
     }
-    Client good("127.0.0.1", h.server.port());
+    Client good("127.0.0.1", h.server->port());
     EXPECT_NO_THROW(say_hello(good, hello("correct horse")));
-    EXPECT_EQ(h.server.stats().rejected_auth, 2u);
+    EXPECT_EQ(h.server->stats().rejected_auth, 2u);
 
     TrackingPipeline p(shared().model, shared().camera);
-    SessionProcessor proc(p);
+    session::SessionCore core(p);
     ServerConfig open = fast_config();
     open.bind = "0.0.0.0";
-    EXPECT_THROW(Server(open, proc), std::invalid_argument);
+    EXPECT_THROW(Server(open, core), std::invalid_argument);
 }
 
 TEST(Server, SecondClientGetsBusyWhileTheFirstKeepsItsSession) {
     Harness h;
-    Client first("127.0.0.1", h.server.port());
+    Client first("127.0.0.1", h.server->port());
     ASSERT_NO_THROW(say_hello(first, hello()));
     {
-        Client silent("127.0.0.1", h.server.port());  // connected, no HELLO: holds nothing
-        Client second("127.0.0.1", h.server.port());
+        Client silent("127.0.0.1", h.server->port());  // connected, no HELLO: holds nothing
+        Client second("127.0.0.1", h.server->port());
         ASSERT_TRUE(second.send(hello()));
         EXPECT_TRUE(expect_error(second, ErrorCode::busy));
     }
@@ -266,15 +283,15 @@ TEST(Server, SecondClientGetsBusyWhileTheFirstKeepsItsSession) {
     for (int i = 0; i < 20 && !pong; ++i)
         if (auto m = first.receive(100ms); m && std::holds_alternative<Pong>(*m)) pong = std::get<Pong>(*m).client_ticks == 77;
     EXPECT_TRUE(pong);
-    EXPECT_EQ(h.server.stats().rejected_busy, 1u);
+    EXPECT_EQ(h.server->stats().rejected_busy, 1u);
 }
 
 nlohmann::json play(Harness& h, const sim::Scenario& sc, SimulatedHeadsetOptions o = {}) {
     const sim::Simulator simulator(shared().mesh, *shared().camera, sc);
-    o.port = h.server.port();
+    o.port = h.server->port();
     const SimulatedSession s = run_simulated_headset(simulator, shared().model, *shared().camera, shared().camera, o);
     for (const auto& e : s.errors) ADD_FAILURE() << "server ERROR " << error_code_name(e.code) << ": " << e.text;
-    return nlohmann::json::parse(session_report_json(s.frames, s.context));
+    return session::report_to_json(session::score_session(s.frames, s.context));
 }
 
 TEST(Server, SimulatedHeadsetRegistersAndTracksOverLoopback) {
@@ -317,55 +334,73 @@ TEST(Server, FullOcclusionIsLostAtOnceAndFoundAgain) {
     EXPECT_GE(r["tracking"]["recoveries"].get<int>(), 1);
 }
 
+/// Every field of the pipeline's answer but the two wall-clock timings, which no replay can
+/// reproduce (registration_ms, processing_ms).
+void expect_same_result(const FrameResult& served, const FrameResult& replayed) {
+    const std::string at = "frame " + std::to_string(served.frame_sequence);
+    EXPECT_EQ(served.frame_sequence, replayed.frame_sequence) << at;
+    EXPECT_EQ(served.host_ticks, replayed.host_ticks) << at;
+    EXPECT_EQ(served.state, replayed.state) << at;
+    EXPECT_EQ(served.reason, replayed.reason) << at;
+    EXPECT_EQ(served.pose_valid, replayed.pose_valid) << at;
+    EXPECT_EQ(served.registered, replayed.registered) << at;
+    EXPECT_EQ(served.scene_points, replayed.scene_points) << at;
+    EXPECT_EQ(served.rmse_mm, replayed.rmse_mm) << at;
+    EXPECT_EQ(served.inlier_fraction, replayed.inlier_fraction) << at;
+    EXPECT_EQ(served.T_camera_model.matrix(), replayed.T_camera_model.matrix()) << at;
+    ASSERT_EQ(served.T_world_model.has_value(), replayed.T_world_model.has_value()) << at;
+    if (served.T_world_model) EXPECT_EQ(served.T_world_model->matrix(), replayed.T_world_model->matrix()) << at;
+    ASSERT_EQ(served.velocity.has_value(), replayed.velocity.has_value()) << at;
+    if (served.velocity) {
+        EXPECT_EQ(served.velocity->linear_mm_s, replayed.velocity->linear_mm_s) << at;
+        EXPECT_EQ(served.velocity->angular_deg_s, replayed.velocity->angular_deg_s) << at;
+        EXPECT_EQ(served.velocity->in_world, replayed.velocity->in_world) << at;
+    }
+}
+
 TEST(Server, RecordingReplaysToTheServedPoses) {
     test::TempDir dir;
     const auto rec = dir / "served.ereg";
     sim::Scenario sc = sim::make_scenario(shared().mesh);
     sc.frames = 60;
-    std::map<std::uint64_t, PoseMessage> served;
+    std::map<std::uint64_t, FrameOutcome> on_the_wire;
+    std::vector<FrameResult> served;
     {
         Harness h(fast_config(), rec);
         const sim::Simulator simulator(shared().mesh, *shared().camera, sc);
         SimulatedHeadsetOptions o;
-        o.port = h.server.port();
+        o.port = h.server->port();
         const auto s = run_simulated_headset(simulator, shared().model, *shared().camera, shared().camera, o);
         for (const auto& f : s.frames)
-            if (f.answered) {
-                PoseMessage p;
-                p.state = f.state;
-                p.flags = f.pose_valid ? pose_flags::kPoseValid : 0;
-                p.T_camera_model = f.T_camera_model;
-                served[f.sequence] = p;
-            }
-    }  // the server stops and closes the recording
-    ASSERT_GE(served.size(), 55u);
-
-    RecordingReader reader(rec);
-    EXPECT_FALSE(reader.damage().any());
-    std::shared_ptr<const CameraModel> camera(&reader.camera(), [](const CameraModel*) {});
-    TrackingPipeline pipeline(shared().model, camera);
-    SessionProcessor processor(pipeline);
-    const auto events = read_events(rec);
-    EXPECT_GE(events.size(), 3u);  // session start, ROI, tool points
-    std::size_t next = 0, index = 0, compared = 0;
-    while (auto f = reader.next()) {
-        for (; next < events.size() && events[next].before_frame <= index; ++next) processor.apply(events[next].event);
-        ++index;
-        if (f->server_dropped) {
-            EXPECT_EQ(served.count(f->frame.sequence), 0u);
-            continue;
-        }
-        const FrameResult r = processor.process(f->frame);
-        const auto it = served.find(r.frame_sequence);
-        ASSERT_NE(it, served.end()) << "frame " << r.frame_sequence << " processed in replay, not served";
-        EXPECT_EQ(r.state, it->second.state) << "frame " << r.frame_sequence;
-        EXPECT_EQ(r.pose_valid, (it->second.flags & pose_flags::kPoseValid) != 0);
-        EXPECT_LT((r.T_camera_model.matrix() - it->second.T_camera_model.matrix()).cwiseAbs().maxCoeff(), 1e-9)
-            << "frame " << r.frame_sequence;
-        ++compared;
+            if (f.answered) on_the_wire[f.sequence] = f;
+        h.server->stop();  // the core drains and closes every sink
+        served = h.collected->results;
     }
-    EXPECT_EQ(index, 60u);  // every frame the headset sent is in the recording
-    EXPECT_EQ(compared, served.size());
+    ASSERT_GE(served.size(), 55u);
+    EXPECT_EQ(served.size(), on_the_wire.size()) << "every processed frame's POSE reached the headset";
+    for (const auto& r : served) {  // the POSE carried the same answer (floats on the wire)
+        const auto it = on_the_wire.find(r.frame_sequence);
+        ASSERT_NE(it, on_the_wire.end()) << "frame " << r.frame_sequence;
+        EXPECT_EQ(it->second.state, r.state);
+        EXPECT_EQ(it->second.pose_valid, r.pose_valid);
+        EXPECT_LT((it->second.T_camera_model.matrix() - r.T_camera_model.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+    }
+
+    // Replay exactly as `easyreg replay` does: the recording as the core's source.
+    session::RecordingSource source(rec);
+    EXPECT_FALSE(source.damage().any());
+    ASSERT_TRUE(source.T_rig_camera().has_value()) << "the recording stores T_rig_camera";
+    EXPECT_LT((source.T_rig_camera()->matrix() - sc.T_rig_camera.matrix()).norm(), 1e-12);
+    EXPECT_GE(session::read_events(rec).size(), 3u);  // session start, ROI, tool points
+    TrackingPipeline pipeline(shared().model, source.camera());
+    session::SessionCore core(pipeline);
+    auto replayed = std::make_shared<CollectingSink>();
+    core.add_sink(replayed, {"collect", 4});  // a replay waits for its sinks: nothing is dropped
+    core.run(source);
+    EXPECT_EQ(source.records_read(), 60u);  // every frame the headset sent is in the recording
+    ASSERT_EQ(replayed->results.size(), served.size());
+    for (std::size_t i = 0; i < served.size(); ++i) expect_same_result(served[i], replayed->results[i]);
+    EXPECT_EQ(core.sink_counts().at(0).frames_dropped, 0u);
 }
 
 }  // namespace

@@ -4,9 +4,9 @@
 
 #include <algorithm>
 
-#include "easyreg/frame_cloud.hpp"
-#include "easyreg/mesh_io.hpp"
-#include "easyreg/raycast.hpp"
+#include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/io/mesh_io.hpp"
+#include "easyreg/core/raycast.hpp"
 #include "easyreg/sim/simulator.hpp"
 #include "test_support.hpp"
 

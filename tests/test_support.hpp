@@ -7,8 +7,8 @@
 #include <random>
 #include <string>
 
-#include "easyreg/camera_io.hpp"
-#include "easyreg/mesh.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/core/mesh.hpp"
 
 namespace easyreg::test {
 

@@ -6,7 +6,7 @@
 #include <random>
 #include <sstream>
 
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 #include "easyreg/registration/max_clique.hpp"
 #include "easyreg/registration/tls_solver.hpp"
 #include "test_support.hpp"

@@ -6,7 +6,7 @@
 
 #include <chrono>
 
-#include "../registration/pcl_convert.hpp"
+#include "pcl_convert.hpp"
 #include <stdexcept>
 
 #ifdef EASYREG_HAVE_OPEN3D

@@ -7,7 +7,7 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "../registration/pcl_convert.hpp"
+#include "pcl_convert.hpp"
 
 #ifdef EASYREG_HAVE_OPEN3D
 #include <open3d/geometry/PointCloud.h>

@@ -7,7 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 
 namespace easyreg {
 namespace {

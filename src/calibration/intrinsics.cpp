@@ -1,4 +1,5 @@
 #include "easyreg/calibration/intrinsics.hpp"
+#include "easyreg/core/stats.hpp"
 
 #include <algorithm>
 #include <map>
@@ -66,8 +67,7 @@ std::optional<std::vector<Eigen::Vector2d>> detect_chessboard(const GrayImage& i
                 spacing.push_back(std::hypot(a.x - b.x, a.y - b.y));
             }
         }
-    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
-    const double median_spacing = spacing[spacing.size() / 2];
+    const double median_spacing = median(std::move(spacing));
     // OpenCV's usual 11-pixel half-window where squares are large (photographs), else about
     // half a square.
     const int half = median_spacing >= 26.0 ? 11 : std::clamp(static_cast<int>(median_spacing / 2) - 1, 2, 11);
@@ -261,14 +261,13 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<GrayImage>& images, cons
     for (const auto& ic : res.images)
         if (ic.found && !ic.held_out && ic.rmse_px > 0) errs.push_back(ic.rmse_px);
     if (p.reject_outliers && errs.size() >= 5) {
-        std::nth_element(errs.begin(), errs.begin() + errs.size() / 2, errs.end());
-        const double median = errs[errs.size() / 2], limit = std::max(p.outlier_floor_px, p.outlier_factor * median);
+        const double median_px = median(errs), limit = std::max(p.outlier_floor_px, p.outlier_factor * median_px);
         bool any = false;
         for (auto& ic : res.images)
             if (ic.found && !ic.held_out && ic.rmse_px > limit) {
                 ic.found = false;
                 ic.rejected_reason = "reprojection error " + std::to_string(ic.rmse_px) + " px, over " + std::to_string(p.outlier_factor) + "x the median (" +
-                                     std::to_string(median) + " px): a misdetected board";
+                                     std::to_string(median_px) + " px): a misdetected board";
                 any = true;
             }
         if (any) fit_split(res, obj, corners, size, p, images.size());

@@ -1,4 +1,4 @@
-#include "easyreg/camera_fov.hpp"
+#include "easyreg/core/camera_fov.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "easyreg/camera_model.hpp"
+#include "easyreg/core/camera_model.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>

@@ -1,12 +1,12 @@
-#include "easyreg/depth_accuracy.hpp"
+#include "easyreg/core/depth_accuracy.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <optional>
 
-#include "easyreg/plane.hpp"
-#include "easyreg/stats.hpp"
+#include "easyreg/core/plane.hpp"
+#include "easyreg/core/stats.hpp"
 
 namespace easyreg {
 namespace {

@@ -1,4 +1,4 @@
-#include "easyreg/frame_cloud.hpp"
+#include "easyreg/core/frame_cloud.hpp"
 
 #include <cmath>
 #include <stdexcept>

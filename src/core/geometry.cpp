@@ -1,8 +1,8 @@
 #include <cmath>
 
-#include "easyreg/frame.hpp"
-#include "easyreg/roi.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/frame.hpp"
+#include "easyreg/core/roi.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 
@@ -24,6 +24,10 @@ PointCloud transformed(const PointCloud& cloud, const Pose& T_to_from) {
 double rotation_angle_deg(const Eigen::Matrix3d& R) {
     const double c = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
     return std::acos(c) * 180.0 / M_PI;
+}
+
+PoseError pose_error(const Pose& a, const Pose& b, const Vec3& c) {
+    return {(a * c - b * c).norm(), rotation_angle_deg(a.linear() * b.linear().transpose())};
 }
 
 bool region_contains(const Region& region, const Vec3& p) {

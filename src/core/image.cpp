@@ -1,4 +1,4 @@
-#include "easyreg/image.hpp"
+#include "easyreg/core/image.hpp"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "easyreg/mesh.hpp"
+#include "easyreg/core/mesh.hpp"
 
 #include <cmath>
 #include <queue>

@@ -1,4 +1,4 @@
-#include "easyreg/model_box_crop.hpp"
+#include "easyreg/core/model_box_crop.hpp"
 
 namespace easyreg {
 

@@ -1,4 +1,4 @@
-#include "easyreg/model_prep.hpp"
+#include "easyreg/core/model_prep.hpp"
 
 #include <algorithm>
 #include <cmath>

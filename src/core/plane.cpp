@@ -1,4 +1,4 @@
-#include "easyreg/plane.hpp"
+#include "easyreg/core/plane.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <random>

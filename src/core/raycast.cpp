@@ -1,4 +1,4 @@
-#include "easyreg/raycast.hpp"
+#include "easyreg/core/raycast.hpp"
 
 #include <algorithm>
 #include <cmath>

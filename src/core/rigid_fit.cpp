@@ -1,4 +1,4 @@
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>

@@ -1,14 +1,14 @@
-#include "easyreg/camera_io.hpp"
-#include "easyreg/image_io.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/io/image_io.hpp"
 
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
 
-#include "byte_io.hpp"
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/byte_io.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg {
 namespace {

@@ -1,6 +1,6 @@
 #include <zlib.h>
 
-#include "byte_io.hpp"
+#include "easyreg/io/byte_io.hpp"
 
 namespace easyreg::detail {
 

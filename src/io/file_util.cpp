@@ -1,10 +1,10 @@
-#include "easyreg/errors.hpp"
-#include "easyreg/file_util.hpp"
+#include "easyreg/core/errors.hpp"
+#include "easyreg/io/file_util.hpp"
 
 #include <algorithm>
 #include <fstream>
 
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg {
 

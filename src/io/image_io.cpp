@@ -1,4 +1,4 @@
-#include "easyreg/image_io.hpp"
+#include "easyreg/io/image_io.hpp"
 
 #include <array>
 
@@ -6,8 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "easyreg/errors.hpp"
-#include "easyreg/file_util.hpp"
+#include "easyreg/core/errors.hpp"
+#include "easyreg/io/file_util.hpp"
 
 namespace easyreg {
 

@@ -1,6 +1,6 @@
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 
-#include "easyreg/file_util.hpp"
+#include "easyreg/io/file_util.hpp"
 #include "surface_parsers.hpp"
 
 namespace easyreg {

@@ -3,8 +3,8 @@
 #include <cstring>
 #include <sstream>
 
-#include "easyreg/file_util.hpp"
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/io/mesh_io.hpp"
 #include "surface_parsers.hpp"
 
 namespace easyreg::detail {

@@ -1,12 +1,12 @@
-#include "easyreg/errors.hpp"
-#include "easyreg/recording.hpp"
+#include "easyreg/core/errors.hpp"
+#include "easyreg/io/recording.hpp"
 
 #include <cstring>
 #include <stdexcept>
 
-#include "byte_io.hpp"
-#include "easyreg/camera_io.hpp"
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/byte_io.hpp"
+#include "easyreg/io/camera_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg {
 namespace {

@@ -1,4 +1,5 @@
-#include "easyreg/recording_summary.hpp"
+#include "easyreg/io/recording_summary.hpp"
+#include "easyreg/core/ticks.hpp"
 
 #include <algorithm>
 
@@ -42,7 +43,7 @@ RecordingSummary summarize_recording(const std::filesystem::path& path) {
         s.valid_pixel_fraction = valid_sum / n;
         s.valid_fraction_of_illuminated = valid_lit_sum / n;
         s.low_signal_fraction = low_sum / n;
-        s.duration_s = static_cast<double>(last_ticks - first_ticks) * 1e-7;
+        s.duration_s = ticks_to_seconds(last_ticks - first_ticks);
         if (s.frames > 1 && s.duration_s > 0) s.fps = (n - 1.0) / s.duration_s;
     }
     if (hi > 0) {

@@ -4,7 +4,7 @@
 #include <map>
 #include <sstream>
 
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 #include "surface_parsers.hpp"
 
 namespace easyreg::detail {

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/mesh_io.hpp"
+#include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg::detail {
 SurfaceData parse_ply(const std::vector<std::uint8_t>& bytes, const std::string& file);

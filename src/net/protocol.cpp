@@ -3,8 +3,8 @@
 #include <cmath>
 #include <cstring>
 
-#include "../io/byte_io.hpp"
-#include "easyreg/camera_io.hpp"
+#include "easyreg/io/byte_io.hpp"
+#include "easyreg/io/camera_io.hpp"
 
 namespace easyreg::net {
 namespace {

@@ -15,6 +15,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "easyreg/core/ticks.hpp"
+
+#include "easyreg/net/headset_sink.hpp"
 #include "socket.hpp"
 
 namespace easyreg::net {
@@ -26,7 +29,7 @@ using detail::Fd;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 std::int64_t steady_ticks() {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count() / 100;
+    return seconds_to_ticks(std::chrono::duration<double>(Clock::now().time_since_epoch()).count());
 }
 
 /// One connected headset. The network thread owns reading and closing; both threads send,
@@ -54,45 +57,18 @@ bool send_message(Session& s, const Message& m, std::chrono::milliseconds timeou
     return false;
 }
 
-struct QueuedFrame {
-    Frame frame;
-    Clock::time_point received;
-    std::uint64_t session = 0;
-};
-struct QueuedEvent {
-    SessionEvent event;
-    std::uint64_t session = 0;
-};
-using QueueItem = std::variant<QueuedFrame, QueuedEvent>;
-
-PoseMessage pose_message(const FrameResult& r, bool catch_up) {
-    PoseMessage m;
-    m.frame_sequence = r.frame_sequence;
-    m.host_ticks = r.host_ticks;
-    m.state = r.state;
-    m.reason = r.reason;
-    if (r.pose_valid) m.flags |= pose_flags::kPoseValid;
-    if (r.T_world_model) m.flags |= pose_flags::kWorldPose;
-    if (catch_up) m.flags |= pose_flags::kCatchUp;
-    if (r.pose_valid && r.velocity) m.flags |= pose_flags::kVelocityValid;
-    if (r.registered) m.flags |= pose_flags::kRegistered;
-    m.T_camera_model = r.T_camera_model;
-    if (r.T_world_model) m.T_world_model = *r.T_world_model;
-    m.rmse_mm = static_cast<float>(r.rmse_mm);
-    m.inlier_fraction = static_cast<float>(r.inlier_fraction);
-    m.scene_points = static_cast<std::uint32_t>(r.scene_points);
-    if (r.velocity) {
-        m.linear_velocity_mm_s = r.velocity->linear_mm_s.cast<float>();
-        m.angular_velocity_deg_s = r.velocity->angular_deg_s.cast<float>();
-    }
-    return m;
-}
+using session::SessionEvent;
+using session::SessionStart;
+using session::SourceBatch;
+using session::SourceEvent;
+using session::SourceFrame;
+using session::SourceItem;
 
 }  // namespace
 
-struct Server::Impl {
+struct Server::Impl : session::FrameSource {
     ServerConfig config;
-    SessionProcessor& processor;
+    session::SessionCore& core;
     Fd listener;
     int wake_pipe[2] = {-1, -1};
     std::thread network_thread, processing_thread;
@@ -106,17 +82,32 @@ struct Server::Impl {
 
     std::mutex queue_mutex;
     std::condition_variable queue_cv;
-    std::deque<QueueItem> queue;
+    std::vector<SourceItem> queue;
     std::size_t queued_frames = 0;
+    std::uint64_t overflowed_since_take = 0;
     bool network_done = false;
 
     mutable std::mutex stats_mutex;
     ServerStats stats;
-    std::vector<double> latency_window;
-    std::uint64_t received_at_last_status = 0, processed_at_last_status = 0;
-    Clock::time_point last_status = Clock::now();
 
-    Impl(ServerConfig c, SessionProcessor& p) : config(std::move(c)), processor(p) {}
+    Impl(ServerConfig c, session::SessionCore& k) : config(std::move(c)), core(k) {
+        core.add_sink(std::make_shared<HeadsetSink>([this](std::uint64_t id, const Message& m) { send_to(id, m); }),
+                      {"headset", 64});
+    }
+
+    // ---- the session core's frame source (processing thread) ------------------------------
+    bool live() const override { return true; }
+    SourceBatch take(std::chrono::milliseconds timeout) override {
+        SourceBatch b;
+        std::unique_lock lock(queue_mutex);
+        queue_cv.wait_for(lock, timeout, [&] { return !queue.empty() || network_done; });
+        b.items.swap(queue);
+        queued_frames = 0;
+        b.overflowed = std::exchange(overflowed_since_take, 0);
+        b.draining = stopping;
+        b.ended = network_done && b.items.empty();
+        return b;
+    }
 
     std::chrono::milliseconds send_timeout() const {
         return std::chrono::milliseconds(static_cast<int>(config.send_timeout_s * 1000));
@@ -182,19 +173,20 @@ struct Server::Impl {
         close_connection(s, std::string("ERROR ") + error_code_name(code));
     }
 
-    void enqueue(QueueItem item) {
+    void enqueue(SourceItem item) {
         {
             std::lock_guard lock(queue_mutex);
-            if (std::holds_alternative<QueuedFrame>(item)) {
+            if (std::holds_alternative<SourceFrame>(item)) {
                 if (queued_frames >= config.queue_frames) {
                     // Processing has stalled for longer than the queue holds: drop the oldest
-                    // (not recorded; it shows as a sequence gap in `inspect`).
+                    // (not recorded; it shows as a sequence gap in `inspect` and in STATUS).
                     auto it = std::find_if(queue.begin(), queue.end(),
-                                           [](const QueueItem& q) { return std::holds_alternative<QueuedFrame>(q); });
+                                           [](const SourceItem& q) { return std::holds_alternative<SourceFrame>(q); });
                     spdlog::warn("frame queue full: frame {} dropped unprocessed and unrecorded",
-                                 std::get<QueuedFrame>(*it).frame.sequence);
+                                 std::get<SourceFrame>(*it).frame.sequence);
                     queue.erase(it);
                     --queued_frames;
+                    ++overflowed_since_take;
                     std::lock_guard s(stats_mutex);
                     ++stats.frames_overflowed;
                 }
@@ -227,8 +219,8 @@ struct Server::Impl {
         }
         spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, h.device, h.app,
                      h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
-        enqueue(QueuedEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
-        send_message(*s, Welcome{"easyreg", config.model_name, config.model_points}, send_timeout());
+        enqueue(SourceEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
+        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points}, send_timeout());
     }
 
     void handle(const std::shared_ptr<Session>& sp, Message&& m) {
@@ -250,11 +242,14 @@ struct Server::Impl {
                     std::lock_guard lock(stats_mutex);
                     ++stats.frames_received;
                 }
-                return enqueue(QueuedFrame{std::move(std::get<FrameMessage>(m).frame), Clock::now(), s.id});
+                SourceFrame q;
+                q.frame = std::move(std::get<FrameMessage>(m).frame);
+                q.connection = s.id;
+                return enqueue(std::move(q));
             }
-            case MessageType::roi: return enqueue(QueuedEvent{std::get<RoiMessage>(std::move(m)), s.id});
-            case MessageType::tool_points: return enqueue(QueuedEvent{std::get<ToolPointsMessage>(std::move(m)), s.id});
-            case MessageType::command: return enqueue(QueuedEvent{std::get<CommandMessage>(m), s.id});
+            case MessageType::roi: return enqueue(SourceEvent{std::get<RoiMessage>(std::move(m)), s.id});
+            case MessageType::tool_points: return enqueue(SourceEvent{std::get<ToolPointsMessage>(std::move(m)), s.id});
+            case MessageType::command: return enqueue(SourceEvent{std::get<CommandMessage>(m), s.id});
             case MessageType::ping:
                 send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, send_timeout());
                 return;
@@ -352,37 +347,6 @@ struct Server::Impl {
                         lingering.end());
     }
 
-    void status_tick() {
-        if (seconds_since(last_status) < config.status_interval_s) return;
-        const double dt = seconds_since(last_status);
-        last_status = Clock::now();
-        nlohmann::json j;
-        {
-            std::lock_guard lock(stats_mutex);
-            stats.input_fps = (stats.frames_received - received_at_last_status) / dt;
-            stats.processed_fps = (stats.frames_processed - processed_at_last_status) / dt;
-            received_at_last_status = stats.frames_received;
-            processed_at_last_status = stats.frames_processed;
-            std::vector<double> w;
-            w.swap(latency_window);
-            if (!w.empty()) {
-                std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
-                stats.latency_ms_median_last_s = w[w.size() / 2];
-            }
-            j = {{"state", stats.state}, {"input_fps", stats.input_fps}, {"processed_fps", stats.processed_fps},
-                 {"frames_received", stats.frames_received}, {"frames_processed", stats.frames_processed},
-                 {"dropped_frames", stats.frames_dropped + stats.frames_overflowed},
-                 {"latency_ms_median", stats.latency_ms_median_last_s}, {"rmse_mm", stats.rmse_mm}};
-        }
-        auto s = current_session();
-        if (!s) return;
-        spdlog::info("{:<9} in {:5.1f} fps  processed {:5.1f} fps  latency {:5.1f} ms  RMSE {:.2f} mm  dropped {}",
-                     j["state"].get<std::string>(), j["input_fps"].get<double>(), j["processed_fps"].get<double>(),
-                     j["latency_ms_median"].get<double>(), j["rmse_mm"].get<double>(), j["dropped_frames"].get<std::uint64_t>());
-        j["event"] = "status";
-        send_message(*s, StatusMessage{j.dump()}, send_timeout());
-    }
-
     void network_loop() {
         while (!stopping) {
             std::vector<std::shared_ptr<Session>> conns = pending;
@@ -412,7 +376,6 @@ struct Server::Impl {
                 }
             }
             drain_lingering(fds, first_lingering);
-            status_tick();
         }
         for (const auto& c : pending) linger_close(*c);
         pending.clear();
@@ -437,82 +400,16 @@ struct Server::Impl {
     }
 
     void processing_loop() {
-        bool catch_up = false;  // the last frame registered: work through what queued meanwhile
-        while (true) {
-            std::deque<QueueItem> batch;
-            {
-                std::unique_lock lock(queue_mutex);
-                queue_cv.wait(lock, [&] { return !queue.empty() || network_done; });
-                if (queue.empty() && network_done) break;
-                batch.swap(queue);
-                queued_frames = 0;
-            }
-            const bool draining = stopping;
-            std::size_t newest = batch.size();
-            for (std::size_t i = 0; i < batch.size(); ++i)
-                if (std::holds_alternative<QueuedFrame>(batch[i])) newest = i;
-            const bool batch_catch_up = catch_up;
-            catch_up = false;
-            std::size_t frames_in_batch = 0;
-            for (const auto& item : batch) frames_in_batch += std::holds_alternative<QueuedFrame>(item);
-            for (std::size_t i = 0; i < batch.size(); ++i) {
-                try {
-                    process_item(batch, i, newest, draining, batch_catch_up, catch_up);
-                    // Catching up: the frames that queued while the backlog was worked off are
-                    // taken in order too, until the queue is down to one frame at a time.
-                    if (batch_catch_up && frames_in_batch > 1 && !draining) catch_up = true;
-                } catch (const std::exception& e) {
-                    // A frame or event the pipeline cannot handle is reported and the session
-                    // goes on with the next one.
-                    try {
-                        spdlog::error("processing: {}", e.what());
-                        const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
-                        send_to(sid, StatusMessage{nlohmann::json{{"event", "error"}, {"message", e.what()}}.dump(
-                                         -1, ' ', false, nlohmann::json::error_handler_t::replace)});
-                    } catch (...) {
-                    }
-                }
-            }
-        }
         try {
-            processor.close();
+            core.run(*this);
         } catch (const std::exception& e) {
-            spdlog::error("closing the recording: {}", e.what());
+            spdlog::error("session core stopped: {}", e.what());
         }
-    }
-
-    /// One queued item: an event is applied; a frame is processed (POSE sent) unless a newer
-    /// one in the batch replaces it, then it is only recorded. Either may produce STATUS texts.
-    void process_item(std::deque<QueueItem>& batch, std::size_t i, std::size_t newest, bool draining, bool batch_catch_up,
-                      bool& catch_up) {
-        if (auto* e = std::get_if<QueuedEvent>(&batch[i])) {
-            if (std::holds_alternative<SessionStart>(e->event)) catch_up = false;
-            processor.apply(e->event);
-        } else if (auto& q = std::get<QueuedFrame>(batch[i]); draining || (!batch_catch_up && i != newest)) {
-            processor.drop(q.frame);
-            std::lock_guard lock(stats_mutex);
-            ++stats.frames_dropped;
-            return;
-        } else {
-            const FrameResult r = processor.process(q.frame);
-            catch_up = r.registered && r.pose_valid;
-            PoseMessage pm = pose_message(r, batch_catch_up);
-            pm.latency_ms = static_cast<float>(std::chrono::duration<double, std::milli>(Clock::now() - q.received).count());
-            send_to(q.session, pm);
-            std::lock_guard lock(stats_mutex);
-            ++stats.frames_processed;
-            if (batch_catch_up) ++stats.catch_up_frames;
-            else latency_window.push_back(pm.latency_ms);
-            stats.state = state_name(r.state);
-            stats.rmse_mm = r.rmse_mm;
-        }
-        const std::uint64_t sid = std::visit([](const auto& x) { return x.session; }, batch[i]);
-        for (const auto& text : processor.take_status()) send_to(sid, StatusMessage{text});
     }
 };
 
-Server::Server(ServerConfig config, SessionProcessor& processor)
-    : impl_(std::make_unique<Impl>(std::move(config), processor)) {
+Server::Server(ServerConfig config, session::SessionCore& core)
+    : impl_(std::make_unique<Impl>(std::move(config), core)) {
     auto& c = impl_->config;
     if (!detail::is_loopback(c.bind) && c.token.empty())
         throw std::invalid_argument("--bind " + c.bind + " listens beyond loopback: a --token is required");
@@ -543,12 +440,19 @@ void Server::stop() {
     impl_->wake();
     if (impl_->network_thread.joinable()) impl_->network_thread.join();
     if (impl_->processing_thread.joinable()) impl_->processing_thread.join();
-    if (!impl_->started) impl_->processor.close();
 }
 
 ServerStats Server::stats() const {
-    std::lock_guard lock(impl_->stats_mutex);
-    return impl_->stats;
+    ServerStats s;
+    {
+        std::lock_guard lock(impl_->stats_mutex);
+        s = impl_->stats;
+    }
+    const session::SessionCounts c = impl_->core.lifetime_counts();
+    s.frames_processed = c.frames_processed;
+    s.frames_dropped = c.frames_dropped;
+    s.catch_up_frames = c.catch_up_frames;
+    return s;
 }
 
 }  // namespace easyreg::net

@@ -1,13 +1,14 @@
-#include "easyreg/depth_correction.hpp"
+#include "easyreg/registration/depth_correction.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "easyreg/plane.hpp"
+#include "easyreg/core/plane.hpp"
+#include "easyreg/core/stats.hpp"
 #include "easyreg/registration/nearest_neighbors.hpp"
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 
 namespace easyreg {
 
@@ -30,23 +31,7 @@ void require_spread_pairs(const std::vector<Vec3>& points) {
                                     " tool points pair with the measured surface; need at least 3, not on one line");
 }
 
-double median_of(std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-}
-
 }  // namespace
-
-PointCloud apply_depth_correction(const DepthCorrection& c, const PointCloud& measured) {
-    PointCloud out = measured;
-    const bool normals = measured.has_normals();
-    for (std::size_t i = 0; i < out.size(); ++i) {
-        if (!region_contains(c.region, measured.points[i])) continue;
-        out.points[i] = c.T_corrected_measured * measured.points[i];
-        if (normals) out.normals[i] = c.T_corrected_measured.linear() * measured.normals[i];
-    }
-    return out;
-}
 
 namespace {
 
@@ -78,13 +63,6 @@ SurfaceFoot surface_foot(const NearestNeighbors& nn, const std::vector<Vec3>& pt
 }
 
 }  // namespace
-
-double PointErrors::median_mm() const {
-    if (distance_mm.empty()) return 0.0;
-    std::vector<double> d = distance_mm;
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    return d[d.size() / 2];
-}
 
 PointErrors tool_point_errors(const PointCloud& cloud, const std::vector<Vec3>& tool, double max_d) {
     PointErrors e;
@@ -155,7 +133,7 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
             for (int u = std::max(0, u0 - 2); u <= std::min(frame.width - 1, u0 + 2); ++u)
                 if (const std::uint16_t d = frame.depth_at(u, v); is_valid_depth(d)) ranges.push_back(d);
         if (ranges.size() < 5) continue;
-        const Vec3 m = L.normalized() * median_of(ranges);
+        const Vec3 m = L.normalized() * median(ranges);
         if ((m - L).norm() > p.max_pair_distance_mm) continue;  // traced off the surface
         measured.push_back(m);
         tool.push_back(L);
@@ -165,7 +143,7 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
     if (!tool.empty()) {
         std::vector<double> dev;
         for (std::size_t i = 0; i < tool.size(); ++i) dev.push_back(measured[i].norm() - tool[i].norm());
-        const double med = median_of(dev);
+        const double med = median(dev);
         std::size_t k = 0;
         for (std::size_t i = 0; i < tool.size(); ++i)
             if (std::abs(dev[i] - med) <= 3.0) measured[k] = measured[i], tool[k] = tool[i], ++k;

@@ -1,6 +1,7 @@
 #include "easyreg/registration/global_registration.hpp"
+#include "easyreg/core/stats.hpp"
 
-#include "easyreg/plane.hpp"
+#include "easyreg/core/plane.hpp"
 #include "pcl_convert.hpp"
 
 #include <pcl/kdtree/kdtree_flann.h>
@@ -27,9 +28,7 @@ double ms_since(Clock::time_point t0) {
 std::vector<double> relative_curvature(const FeatureCloud& f) {
     std::vector<double> k;
     for (int i : f.keypoints) k.push_back(f.curvature[i]);
-    std::vector<double> sorted = k;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double med = sorted.empty() ? 1.0 : std::max(sorted[sorted.size() / 2], 1e-9);
+    const double med = k.empty() ? 1.0 : std::max(median(k), 1e-9);
     for (double& x : k) x = x / (x + med);
     return k;
 }
@@ -138,8 +137,7 @@ Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
     // Similarity relative to this scene's typical match distance; importance from curvature.
     std::vector<double> dists;
     for (const auto& c : cands) dists.push_back(c.dist);
-    std::nth_element(dists.begin(), dists.begin() + dists.size() / 2, dists.end());
-    const double d_med = std::max(dists[dists.size() / 2], 1e-9);
+    const double d_med = std::max(median(std::move(dists)), 1e-9);
     std::vector<std::pair<double, std::size_t>> ranked;
     for (std::size_t c = 0; c < cands.size(); ++c) {
         const double sim = std::exp(-0.5 * std::pow(cands[c].dist / d_med, 2));
@@ -246,8 +244,8 @@ struct GlobalRegistration::SceneContext {
 namespace {
 
 bool same_pose(const Pose& a, const Pose& b, const Vec3& centre_model) {
-    return rotation_angle_deg(a.linear() * b.linear().transpose()) < 5.0 &&
-           (a * centre_model - b * centre_model).norm() < 5.0;
+    const PoseError e = pose_error(a, b, centre_model);
+    return e.rotation_deg < 5.0 && e.translation_mm < 5.0;
 }
 
 }  // namespace

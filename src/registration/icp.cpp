@@ -1,4 +1,5 @@
 #include "easyreg/registration/icp.hpp"
+#include "easyreg/core/stats.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -17,9 +18,7 @@ double median_abs_residual(const std::vector<IcpPair>& pairs) {
     std::vector<double> r;
     r.reserve(pairs.size());
     for (const auto& pr : pairs) r.push_back(std::abs(pr.r));
-    if (r.empty()) return 0.0;
-    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-    return r[r.size() / 2];
+    return median(std::move(r));
 }
 
 // Anderson works on a 6-vector: the rotation relative to the start (so it stays far from the
@@ -183,6 +182,12 @@ std::vector<IcpMethod> all_icp_methods() {
     return {IcpMethod::point_to_point, IcpMethod::point_to_plane,   IcpMethod::robust_point_to_point,
             IcpMethod::robust_point_to_plane, IcpMethod::fast_icp, IcpMethod::fast_point_to_plane,
             IcpMethod::sparse_icp};
+}
+
+std::optional<IcpMethod> icp_method_named(std::string_view name) {
+    for (IcpMethod m : all_icp_methods())
+        if (method_name(m) == name) return m;
+    return std::nullopt;
 }
 
 std::string method_name(IcpMethod m) {

@@ -1,7 +1,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "easyreg/plane.hpp"
+#include "easyreg/core/plane.hpp"
+#include "easyreg/core/stats.hpp"
 #include "icp_core.hpp"
 
 namespace easyreg {
@@ -16,8 +17,7 @@ double median_spacing(const PointCloud& cloud, const NearestNeighbors& tree) {
         if (hits.size() == 2) d.push_back(std::sqrt(hits[1].distance_sq_mm2));
     }
     if (d.empty()) return 0.0;
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    return d[d.size() / 2];
+    return median(std::move(d));
 }
 
 void estimate_pca_normals(PointCloud& cloud, const NearestNeighbors& tree, int k) {

@@ -1,4 +1,4 @@
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 #include "icp_core.hpp"
 
 namespace easyreg::detail {

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "easyreg/registration/tls_solver.hpp"
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 
 namespace easyreg {
 

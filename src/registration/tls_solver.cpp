@@ -1,5 +1,5 @@
 #include "easyreg/registration/tls_solver.hpp"
-#include "easyreg/rigid_fit.hpp"
+#include "easyreg/core/rigid_fit.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <chrono>

@@ -1,4 +1,5 @@
 #include "easyreg/sim/simulator.hpp"
+#include "easyreg/core/ticks.hpp"
 
 #include <cmath>
 
@@ -175,7 +176,7 @@ SimulatedFrame Simulator::render(int index) const {
     Frame& f = out.frame;
     f = Frame::blank(W, H, depth_code::kOutsideIllumination);
     f.sequence = static_cast<std::uint64_t>(index);
-    f.host_ticks = sc.start_ticks + std::llround(t_s * 1e7);
+    f.host_ticks = sc.start_ticks + seconds_to_ticks(t_s);
     f.T_world_rig = T_world_rig;
 #pragma omp parallel for schedule(static)
     for (int v = 0; v < H; ++v)

@@ -5,8 +5,9 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "easyreg/frame_cloud.hpp"
-#include "easyreg/model_box_crop.hpp"
+#include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/core/model_box_crop.hpp"
+#include "easyreg/core/ticks.hpp"
 
 namespace easyreg {
 namespace {
@@ -17,7 +18,6 @@ double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-constexpr double kTicksPerSecond = 1e7;
 
 Vec3 rotation_vector_deg(const Eigen::Matrix3d& R) {
     const Eigen::AngleAxisd aa(R);
@@ -154,12 +154,11 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     // At the handover from registration the step is measured from the refined registration
     // pose with no time allowance.
     const double dt = !handover && last_success_
-                          ? std::max(0.0, (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond)
+                          ? std::max(0.0, ticks_to_seconds(frame.host_ticks - last_success_->host_ticks))
                           : 0.0;
-    const Vec3 c = model_box_.center();
-    const double step_mm = (r.T_camera_model * c - start * c).norm();
-    const double step_deg = rotation_angle_deg(r.T_camera_model.linear() * start.linear().transpose());
-    if (step_mm > g.max_speed_mm_s * dt + g.jump_slack_mm || step_deg > g.max_rotation_rate_deg_s * dt + g.jump_slack_deg) {
+    const PoseError step = pose_error(r.T_camera_model, start, model_box_.center());
+    if (step.translation_mm > g.max_speed_mm_s * dt + g.jump_slack_mm ||
+        step.rotation_deg > g.max_rotation_rate_deg_s * dt + g.jump_slack_deg) {
         out.reason = PoseReason::pose_jump;
         return false;
     }
@@ -173,7 +172,7 @@ void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
     const auto T_wc = T_world_camera(frame);
     if (T_wc) out.T_world_model = *T_wc * out.T_camera_model;
     if (last_success_) {
-        const double dt = (frame.host_ticks - last_success_->host_ticks) / kTicksPerSecond;
+        const double dt = ticks_to_seconds(frame.host_ticks - last_success_->host_ticks);
         if (dt > 1e-4 && dt < 0.5) {
             const bool world = T_wc && last_success_->T_world_camera;
             const Pose now = world ? *out.T_world_model : out.T_camera_model;

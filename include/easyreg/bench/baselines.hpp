@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "easyreg/registration/features.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg::bench {
 

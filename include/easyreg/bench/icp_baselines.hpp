@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg::bench {
 

@@ -4,7 +4,7 @@
 // overlap and relative rotation. Also the paper's composite score.
 #include <cstdint>
 
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg::bench {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/camera_model.hpp"
-#include "easyreg/image.hpp"
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/core/image.hpp"
 
 namespace easyreg {
 

@@ -15,11 +15,11 @@
 #include <variant>
 #include <vector>
 
-#include "easyreg/camera_model.hpp"
-#include "easyreg/frame.hpp"
-#include "easyreg/roi.hpp"
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/core/frame.hpp"
+#include "easyreg/core/roi.hpp"
 #include "easyreg/tracking/tracking_state.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg::net {
 

@@ -1,19 +1,19 @@
 #pragma once
-// `easyreg serve`'s TCP server: one headset session at a time, frames handed to a processing
-// thread newest-frame-wins, POSE per processed frame, STATUS once a second. docs/protocol.md.
+// `easyreg serve`'s TCP server: one headset session at a time on protocol v1 (docs/protocol.md).
+// It is a frame source of the session core and adds the headset's POSE/STATUS sink to it.
 //
 // Two threads: the network thread accepts, reads, decodes, answers PING and queues frames and
-// events; the processing thread runs the SessionProcessor (registration, tracking, recording)
-// and sends POSE. The network thread never waits for processing, so frames keep arriving
-// while registration runs; the queue is bounded and frames a newer one replaced are dropped,
-// counted and still recorded.
+// events; the processing thread runs the session core (registration, tracking, every sink).
+// The network thread never waits for processing, so frames keep arriving while registration
+// runs; the queue is bounded, and of frames that queued up the core processes the newest
+// (the others are dropped, counted and still recorded).
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
 
-#include "easyreg/net/session_processor.hpp"
+#include "easyreg/session/session_core.hpp"
 
 namespace easyreg::net {
 
@@ -29,27 +29,25 @@ struct ServerConfig {
     double status_interval_s = 1.0;
     bool server_has_camera = true;   ///< else HELLO must carry the headset's camera table
     int camera_width = 512, camera_height = 512;  ///< the server camera's image size (FRAMEs must match)
+    std::string server_name = "easyreg " EASYREG_VERSION_STRING;  ///< for WELCOME
     std::string model_name;          ///< for WELCOME
     std::uint32_t model_points = 0;
 };
 
-/// Session-wide counts (thread-safe snapshot).
+/// Counts over the server's lifetime (thread-safe snapshot); per-session counts are in STATUS.
 struct ServerStats {
     std::uint64_t connections = 0, sessions = 0, rejected_busy = 0, rejected_auth = 0, protocol_errors = 0,
                   timeouts = 0;
     std::uint64_t frames_received = 0, frames_processed = 0, frames_dropped = 0, frames_overflowed = 0,
                   catch_up_frames = 0;
-    double latency_ms_median_last_s = 0.0;
-    double input_fps = 0.0, processed_fps = 0.0;
-    std::string state = "SEARCHING";
-    double rmse_mm = 0.0;
 };
 
 class Server {
 public:
     /// Validates the configuration (a token beyond loopback) and binds; throws
-    /// std::invalid_argument / std::runtime_error saying what is wrong.
-    Server(ServerConfig config, SessionProcessor& processor);
+    /// std::invalid_argument / std::runtime_error saying what is wrong. Adds the headset sink
+    /// to `core`, whose other sinks must be added before start().
+    Server(ServerConfig config, session::SessionCore& core);
     ~Server();
     Server(const Server&) = delete;
     Server& operator=(const Server&) = delete;
@@ -57,8 +55,9 @@ public:
     [[nodiscard]] int port() const;  ///< the bound port (useful with port 0)
     /// Starts both threads and returns.
     void start();
-    /// Thread-safe and idempotent: closes the session with ERROR shutting_down, lets the
-    /// processing thread record what is queued, closes the recording, joins both threads.
+    /// Thread-safe and idempotent: closes the session with ERROR shutting_down, lets the core
+    /// pass what is queued to its sinks (recorded, not processed), closes them, joins both
+    /// threads.
     void stop();
     [[nodiscard]] ServerStats stats() const;
 

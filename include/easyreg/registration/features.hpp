@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 

@@ -10,7 +10,7 @@
 #include "easyreg/registration/features.hpp"
 #include "easyreg/registration/icp.hpp"
 #include "easyreg/registration/tls_solver.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 

@@ -6,10 +6,12 @@
 // (ℓp, Bouaziz et al. 2013) as a slower accuracy reference. One loop, one correspondence search,
 // one quality report; every length in mm, nothing normalised behind the caller's back.
 #include <string>
+#include <optional>
+#include <string_view>
 #include <vector>
 
 #include "easyreg/registration/nearest_neighbors.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 
@@ -112,6 +114,8 @@ enum class IcpMethod {
 };
 [[nodiscard]] std::vector<IcpMethod> all_icp_methods();
 [[nodiscard]] std::string method_name(IcpMethod method);  ///< e.g. "robust_point_to_plane"
+/// The method `method_name` calls `name`; nullopt for a name it does not know.
+[[nodiscard]] std::optional<IcpMethod> icp_method_named(std::string_view name);
 [[nodiscard]] IcpParams params_for(IcpMethod method);
 
 /// Frame-to-frame tracking settings for a method, from the previous frame's pose: pairs within

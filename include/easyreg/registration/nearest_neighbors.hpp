@@ -4,7 +4,7 @@
 #include <memory>
 #include <vector>
 
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 

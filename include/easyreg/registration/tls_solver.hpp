@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg {
 

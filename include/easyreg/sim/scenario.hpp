@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "easyreg/mesh.hpp"
+#include "easyreg/core/mesh.hpp"
 #include "easyreg/sim/sensor_model.hpp"
-#include "easyreg/types.hpp"
+#include "easyreg/core/types.hpp"
 
 namespace easyreg::sim {
 

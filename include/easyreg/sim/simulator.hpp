@@ -3,10 +3,10 @@
 // and occluders through the camera's per-pixel rays, then applies the sensor model.
 #include <memory>
 
-#include "easyreg/camera_model.hpp"
-#include "easyreg/frame.hpp"
-#include "easyreg/mesh.hpp"
-#include "easyreg/raycast.hpp"
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/core/frame.hpp"
+#include "easyreg/core/mesh.hpp"
+#include "easyreg/core/raycast.hpp"
 #include "easyreg/sim/scenario.hpp"
 
 namespace easyreg::sim {

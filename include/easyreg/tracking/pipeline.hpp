@@ -8,12 +8,12 @@
 #include <optional>
 #include <vector>
 
-#include "easyreg/camera_model.hpp"
-#include "easyreg/depth_correction.hpp"
-#include "easyreg/frame.hpp"
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/registration/depth_correction.hpp"
+#include "easyreg/core/frame.hpp"
 #include "easyreg/registration/global_registration.hpp"
 #include "easyreg/registration/icp.hpp"
-#include "easyreg/roi.hpp"
+#include "easyreg/core/roi.hpp"
 #include "easyreg/tracking/tracking_state.hpp"
 
 namespace easyreg {
@@ -105,6 +105,7 @@ public:
     [[nodiscard]] const CameraModel& camera() const { return *camera_; }
     [[nodiscard]] std::shared_ptr<const CameraModel> camera_ptr() const { return camera_; }
     void set_T_rig_camera(const Pose& T_rig_camera) { T_rig_camera_ = T_rig_camera; }
+    [[nodiscard]] const Pose& T_rig_camera() const { return T_rig_camera_; }
     /// The user's region; a world-frame region is carried into each frame's camera frame
     /// with its rig pose (frames without one use it as if camera-frame).
     void set_region(const Region& region, RegionFrame frame);

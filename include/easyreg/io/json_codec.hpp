@@ -1,0 +1,74 @@
+#pragma once
+// One JSON spelling for the values every EasyREG file and message shares — poses, points,
+// regions — and one strict reader for objects: an unknown key is an error naming it, never
+// silently ignored (a misspelt key in a config or an events file must not pass unnoticed).
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "easyreg/core/roi.hpp"
+#include "easyreg/core/types.hpp"
+
+namespace easyreg {
+
+/// A rigid pose as 16 numbers, the 4x4 matrix row by row (mm for the translation).
+[[nodiscard]] nlohmann::json pose_to_json(const Pose& T);
+/// Reads 16 numbers (a 4x4, row-major) or 12 (its top three rows, as earlier events files
+/// wrote). Throws std::invalid_argument naming `what` when the shape is wrong or the matrix
+/// is not a rigid transform.
+[[nodiscard]] Pose pose_from_json(const nlohmann::json& j, std::string_view what);
+
+[[nodiscard]] nlohmann::json vec3_to_json(const Vec3& v);
+/// Three finite numbers; throws std::invalid_argument naming `what`.
+[[nodiscard]] Vec3 vec3_from_json(const nlohmann::json& j, std::string_view what);
+
+/// {"shape": "sphere", "center_mm": [x,y,z], "radius_mm": r} | {"shape": "box", "T_frame_box":
+/// pose, "half_extent_mm": [x,y,z]} | {"shape": "everywhere"}. The frame the region is in is
+/// said by the caller (a correction file's camera frame, a ROI's camera or world frame).
+[[nodiscard]] nlohmann::json region_to_json(const Region& region);
+/// The spelling above; also the older spellings ("type" for "shape", "none" for "everywhere",
+/// "T_camera_box" for "T_frame_box") so earlier files still load. Throws std::invalid_argument.
+[[nodiscard]] Region region_from_json(const nlohmann::json& j, std::string_view what);
+
+/// A JSON object read key by key: `require` and `optional` take values, and `finish` (or the
+/// destructor's check, when nothing threw) refuses any key that was never asked for.
+class StrictObject {
+public:
+    /// Throws std::invalid_argument unless `j` is an object. `where` prefixes messages, e.g.
+    /// "pipeline." so an error says "unknown key 'pipeline.strid'".
+    StrictObject(const nlohmann::json& j, std::string where);
+
+    [[nodiscard]] bool has(std::string_view key);
+    /// The value at `key`, which must be there.
+    [[nodiscard]] const nlohmann::json& require(std::string_view key);
+    template <typename T>
+    [[nodiscard]] T require_as(std::string_view key) {
+        return convert<T>(require(key), key);
+    }
+    /// Overwrites `into` when `key` is there.
+    template <typename T>
+    void optional(std::string_view key, T& into) {
+        if (has(key)) into = convert<T>(json_.at(std::string(key)), key);
+    }
+    /// Marks keys as known without reading them (kept for older files, or read elsewhere).
+    void allow(std::initializer_list<std::string_view> keys);
+    /// Throws std::invalid_argument naming the first key that was not asked for.
+    void finish() const;
+    [[nodiscard]] std::string name(std::string_view key) const { return where_ + std::string(key); }
+
+private:
+    template <typename T>
+    T convert(const nlohmann::json& v, std::string_view key) const {
+        try {
+            return v.get<T>();
+        } catch (const nlohmann::json::exception&) {
+            throw std::invalid_argument("'" + name(key) + "' has the wrong type (" + v.type_name() + ")");
+        }
+    }
+    const nlohmann::json& json_;
+    std::string where_;
+    std::vector<std::string> known_;
+};
+
+}  // namespace easyreg

@@ -1,0 +1,53 @@
+#pragma once
+// Fitting the paper's region-specific depth correction (easyreg/core/depth_correction.hpp)
+// from tool-traced ground-truth points. No I/O.
+#include <vector>
+
+#include "easyreg/core/camera_model.hpp"
+#include "easyreg/core/depth_correction.hpp"
+#include "easyreg/core/frame.hpp"
+#include "easyreg/core/roi.hpp"
+#include "easyreg/core/types.hpp"
+
+namespace easyreg {
+
+struct DepthCorrectionParams {
+    double max_pair_distance_mm = 15.0;  ///< a tool point farther than this from every measured
+                                         ///< point is not paired (it was traced off the surface)
+    int iterations = 50;                 ///< re-pair after each fit until the fit stops moving
+    double convergence_mm = 1e-3;
+    /// Fit R and t (the paper). Off: t only — over a large region an along-ray bias is closer
+    /// to a shift than to any rotation, and few noisy tool points can tilt a full fit.
+    bool fit_rotation = true;
+};
+
+/// Nearest-neighbour pairing of each ground-truth tool point L_i (camera frame) to the measured
+/// surface — the foot of L_i on the plane through its nearest measured points, so the pairing
+/// does not inherit the sensor's ~2 mm sample spacing — then the rigid (R, t) taking the paired
+/// measured points onto the L_i (centroids + SVD with the determinant fix), re-paired and
+/// re-fitted until stable. Only tool points and
+/// measured points inside `region` take part. Throws std::invalid_argument with fewer than 3
+/// paired points or when the paired points are collinear (no rotation is determined).
+[[nodiscard]] DepthCorrectionFit fit_depth_correction(const PointCloud& measured_camera,
+                                                      const std::vector<Vec3>& tool_points_camera,
+                                                      const Region& region,
+                                                      const DepthCorrectionParams& params = {});
+
+/// The same correction fitted against one frame, pairing each tool point (camera frame) with
+/// the range the sensor measured on the point's own ray (median of a 5x5 pixel window):
+/// time-of-flight errs along rays, and pairing with the nearest measured point leaves the
+/// shift along the surface undetermined (on the simulated skin-covered spine, 1.4 mm of
+/// tracking error against 0.4 mm). Pairs whose range error is over 3 mm from the others'
+/// median (a point traced behind a nearer surface) are dropped. Used by the server for
+/// TOOL_POINTS. Errors (`before`, `after`) are tool point to paired point. Throws
+/// std::invalid_argument as fit_depth_correction does.
+[[nodiscard]] DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
+                                                                 const std::vector<Vec3>& tool_points_camera,
+                                                                 const Region& region,
+                                                                 const DepthCorrectionParams& params = {});
+
+/// Per-point errors of `tool_points` against the surface `cloud` samples, for reporting.
+[[nodiscard]] PointErrors tool_point_errors(const PointCloud& cloud, const std::vector<Vec3>& tool_points,
+                                            double max_pair_distance_mm);
+
+}  // namespace easyreg

@@ -1,0 +1,51 @@
+#pragma once
+// `replay`'s frame source: an .ereg recording and its events file, item by item, as fast as
+// the core takes them or paced by the frames' host timestamps. Frames the recording server
+// had dropped are handed over flagged, so the core drops them too and a replay reproduces
+// the served poses.
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "easyreg/io/recording.hpp"
+#include "easyreg/session/events_file.hpp"
+#include "easyreg/session/source.hpp"
+
+namespace easyreg::session {
+
+struct RecordingSourceOptions {
+    bool realtime = false;    ///< pace frames by their host timestamps
+    bool all_frames = false;  ///< process the frames the recording server dropped too
+};
+
+class RecordingSource : public FrameSource {
+public:
+    /// Opens the recording and reads its events; throws InputError naming what is wrong.
+    explicit RecordingSource(const std::filesystem::path& recording, RecordingSourceOptions options = {});
+
+    [[nodiscard]] SourceBatch take(std::chrono::milliseconds timeout) override;
+    [[nodiscard]] bool live() const override { return false; }
+
+    /// The recording's camera, shared (the pipeline is built with it).
+    [[nodiscard]] std::shared_ptr<const CameraModel> camera() const { return camera_; }
+    /// T_rig_camera from the recording's metadata (recordings since it was stored there).
+    [[nodiscard]] std::optional<Pose> T_rig_camera() const { return T_rig_camera_; }
+    [[nodiscard]] const RecordingDamage& damage() const { return reader_.damage(); }
+    [[nodiscard]] std::uint64_t records_read() const { return index_; }
+    [[nodiscard]] std::uint64_t dropped_at_source() const { return dropped_; }
+
+private:
+    RecordingReader reader_;
+    RecordingSourceOptions options_;
+    std::shared_ptr<const CameraModel> camera_;
+    std::optional<Pose> T_rig_camera_;
+    std::vector<RecordedEvent> events_;
+    std::size_t next_event_ = 0;
+    std::uint64_t index_ = 0, dropped_ = 0;
+    std::optional<std::int64_t> first_ticks_;
+    Clock::time_point t0_;
+};
+
+}  // namespace easyreg::session
