@@ -142,13 +142,13 @@ int run_bench_global(const BenchGlobalArgs& a) {
             std::mt19937_64 rng(a.seed * 7919 + std::hash<std::string>{}(file.filename().string() + set));
             std::uniform_real_distribution<double> dist(300, 700), elev(45, 75), az(-120, -60);
             for (int k = 0; k < a.trials; ++k) {
-                sim::TrialSpec spec;
+                bench::TrialSpec spec;
                 spec.rotation_deg = random_rotation_deg(set, rng);
                 spec.distance_mm = dist(rng);
                 spec.elevation_deg = elev(rng);
                 spec.azimuth_deg = az(rng);
                 spec.seed = a.seed * 1000 + static_cast<std::uint64_t>(k);
-                const sim::Trial trial = sim::make_trial(mesh, *camera, spec);
+                const bench::Trial trial = bench::make_trial(mesh, *camera, spec);
                 // An open mesh (a face crop) lying face down shows the hollow back of its
                 // surface, which no patient shows a camera: such a view is not a trial.
                 if (trial.backface_fraction > kMaxBackfaceFraction) {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli_common.hpp"
+#include "easyreg/io/json_codec.hpp"
 #include "easyreg/calibration/extrinsics.hpp"
 #include "easyreg/calibration/intrinsics.hpp"
 #include "easyreg/core/camera_fov.hpp"
@@ -288,13 +289,6 @@ struct ExtrinsicsArgs {
     std::vector<std::string> pairs;
 };
 
-nlohmann::json pose_json(const Pose& T) {
-    nlohmann::json m = nlohmann::json::array();
-    for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) m.push_back(T.matrix()(i, j));
-    return m;
-}
-
 int run_extrinsics(const ExtrinsicsArgs& a) {
     const ChessboardSpec board = parse_board(a.board, a.square_mm);
     const PinholeIntrinsics rgb = read_camera_yaml(a.rgb), ahat = read_camera_yaml(a.ahat);
@@ -326,7 +320,7 @@ int run_extrinsics(const ExtrinsicsArgs& a) {
               << rotation_angle_deg(T.linear()) << " deg\n"
               << "RGB corners in the AHAT image: " << r.rmse_rgb_in_ahat_px_svd << " px (SVD), "
               << r.rmse_rgb_in_ahat_px << " px after the joint refinement (both images: " << r.rmse_joint_px << " px)\n";
-    const nlohmann::json j = {{"T_ahat_rgb", pose_json(T)}, {"T_ahat_rgb_svd", pose_json(r.T_ahat_rgb_svd)},
+    const nlohmann::json j = {{"T_ahat_rgb", pose_to_json(T)}, {"T_ahat_rgb_svd", pose_to_json(r.T_ahat_rgb_svd)},
                               {"rmse_rgb_in_ahat_px", r.rmse_rgb_in_ahat_px},
                               {"rmse_rgb_in_ahat_px_svd", r.rmse_rgb_in_ahat_px_svd},
                               {"rmse_joint_px", r.rmse_joint_px}, {"views", r.views}};

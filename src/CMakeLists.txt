@@ -79,16 +79,17 @@ target_include_directories(easyreg_registration SYSTEM PRIVATE ${PCL_INCLUDE_DIR
 target_compile_definitions(easyreg_registration PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(easyreg_registration PRIVATE ${EASYREG_WARNINGS})
 
-# Benchmark baselines (never in the product path): PCL, and Open3D when it is installed.
-add_library(easyreg_baselines STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp
+# Benchmark code (never in the product path): the registration trials, the ICP pair sets, and
+# the PCL and (when installed) Open3D baselines.
+add_library(easyreg_bench STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp
   bench/registration_trial.cpp)
-target_link_libraries(easyreg_baselines PUBLIC easyreg_core easyreg_registration easyreg_sim PRIVATE easyreg_pcl_convert ${PCL_LIBRARIES})
-target_include_directories(easyreg_baselines SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(easyreg_baselines PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(easyreg_bench PUBLIC easyreg_core easyreg_registration easyreg_sim PRIVATE easyreg_pcl_convert ${PCL_LIBRARIES})
+target_include_directories(easyreg_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(easyreg_bench PRIVATE ${PCL_DEFINITIONS})
 if(Open3D_FOUND)
   message(STATUS "Open3D ${Open3D_VERSION} found: benchmark baselines include Open3D")
-  target_link_libraries(easyreg_baselines PRIVATE Open3D::Open3D)
-  target_compile_definitions(easyreg_baselines PRIVATE EASYREG_HAVE_OPEN3D)
+  target_link_libraries(easyreg_bench PRIVATE Open3D::Open3D)
+  target_compile_definitions(easyreg_bench PRIVATE EASYREG_HAVE_OPEN3D)
 else()
   message(STATUS "Open3D not found: benchmarks run without the Open3D baselines (apt-get install libopen3d-dev)")
 endif()

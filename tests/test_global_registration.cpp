@@ -25,7 +25,7 @@ TEST_P(GlobalRegistrationOnAnatomy, FindsTheAnatomyOrSaysItDidNot) {
     orient_outward(mesh);
     const GlobalRegistration reg(prepare_model_from_mesh(mesh).cloud);
     // On the table: any yaw, tilted up to 30 degrees, at three distances.
-    const sim::TrialSpec specs[] = {
+    const bench::TrialSpec specs[] = {
         {Vec3(20, -10, 150), 320.0, 55.0, -80.0, 11},
         {Vec3(-25, 15, -60), 520.0, 65.0, -100.0, 12},
         {Vec3(5, 28, 95), 680.0, 60.0, -90.0, 13},
@@ -33,7 +33,7 @@ TEST_P(GlobalRegistrationOnAnatomy, FindsTheAnatomyOrSaysItDidNot) {
     int succeeded = 0;
     std::string refusals;
     for (const auto& spec : specs) {
-        const sim::Trial trial = sim::make_trial(mesh, test::ahat_camera(), spec);
+        const bench::Trial trial = bench::make_trial(mesh, test::ahat_camera(), spec);
         const GlobalResult r = reg.register_scene(trial.scene_camera);
         const auto e = pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
         const bool right = e.rotation_deg < 5.0 && e.translation_mm < 5.0;

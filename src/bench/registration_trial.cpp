@@ -3,7 +3,9 @@
 #include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/sim/simulator.hpp"
 
-namespace easyreg::sim {
+namespace easyreg::bench {
+
+using namespace easyreg::sim;
 
 Trial make_trial(const TriangleMesh& mesh, const CameraModel& camera, const TrialSpec& spec) {
     Placement pl;
@@ -36,5 +38,4 @@ Trial make_trial(const TriangleMesh& mesh, const CameraModel& camera, const Tria
     return t;
 }
 
-
-}  // namespace easyreg::sim
+}  // namespace easyreg::bench

@@ -19,6 +19,16 @@ nlohmann::json pose_to_json(const Pose& T) {
 }
 
 Pose pose_from_json(const nlohmann::json& j, std::string_view what) {
+    if (j.is_object()) {
+        check_known_keys(j, str(what), {"translation_mm", "rotation_deg"});
+        Pose T = Pose::Identity();
+        if (j.contains("translation_mm")) T.translation() = vec3_from_json(j["translation_mm"], str(what) + ".translation_mm");
+        if (j.contains("rotation_deg")) {
+            const Vec3 r = vec3_from_json(j["rotation_deg"], str(what) + ".rotation_deg");
+            if (r.norm() > 0) T.linear() = Eigen::AngleAxisd(r.norm() * M_PI / 180.0, r.normalized()).toRotationMatrix();
+        }
+        return T;
+    }
     if (!j.is_array() || (j.size() != 16 && j.size() != 12))
         throw std::invalid_argument(str(what) + " must be 16 numbers (a 4x4 matrix, row-major)");
     Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
@@ -104,6 +114,16 @@ void StrictObject::finish() const {
     for (const auto& [key, value] : json_.items())
         if (std::find(known_.begin(), known_.end(), key) == known_.end())
             throw std::invalid_argument("unknown key '" + where_ + key + "'");
+}
+
+void check_known_keys(const nlohmann::json& j, const std::string& where, const std::vector<std::string>& known) {
+    if (!j.is_object()) throw std::invalid_argument(where + ": expected a JSON object");
+    for (const auto& [key, value] : j.items())
+        if (std::find(known.begin(), known.end(), key) == known.end()) {
+            std::string list;
+            for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+            throw std::invalid_argument(where + ": unknown key '" + key + "' (known: " + list + ")");
+        }
 }
 
 }  // namespace easyreg

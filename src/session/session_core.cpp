@@ -77,6 +77,8 @@ void SessionCore::apply(const SourceEvent& e) {
         pending_tool_points_.reset();
         pipeline_.reset();
         connection_ = e.connection;
+        last_ticks_.reset();
+        ticks_warned_ = false;
         std::lock_guard lock(counts_mutex_);
         counts_ = {};
         latency_window_ms_.clear();
@@ -126,6 +128,7 @@ bool SessionCore::process_frame(SourceFrame&& in, bool process, bool catch_up) {
     auto frame = std::make_shared<Frame>(std::move(in.frame));
     out.frame = frame;
     if (process) {
+        check_ticks(*frame, in.connection);
         const TrackingState before = pipeline_.state();
         fit_pending_tool_points(*frame);  // before the frame, so it registers on the corrected surface
         out.camera = pipeline_.camera_ptr();
@@ -156,6 +159,19 @@ bool SessionCore::process_frame(SourceFrame&& in, bool process, bool catch_up) {
     const bool registered = out.result && out.result->registered && out.result->pose_valid;
     for (auto& s : sinks_) s->push(out, blocking_);
     return registered;
+}
+
+void SessionCore::check_ticks(const Frame& frame, std::uint64_t connection) {
+    // The tracker measures motion per second of host time: a clock that stands still or runs
+    // backwards makes every step look infinitely fast (pose_jump). Said once per session.
+    if (last_ticks_ && frame.host_ticks <= *last_ticks_ && !ticks_warned_) {
+        ticks_warned_ = true;
+        emit_status(SessionError{"frame " + std::to_string(frame.sequence) + ": host_ticks " + std::to_string(frame.host_ticks) +
+                                 " do not increase (the last frame had " + std::to_string(*last_ticks_) +
+                                 "); poses will be refused as pose_jump until the headset's clock runs forward"},
+                    connection);
+    }
+    last_ticks_ = frame.host_ticks;
 }
 
 void SessionCore::status_tick(bool live) {

@@ -3,6 +3,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "easyreg/io/json_codec.hpp"
 #include "easyreg/sim/scenario.hpp"
 
 namespace easyreg::sim {
@@ -10,21 +11,11 @@ namespace {
 
 using nlohmann::json;
 
-void only_keys(const json& j, const std::string& where, std::set<std::string> allowed) {
-    if (!j.is_object()) throw std::invalid_argument(where + ": expected a JSON object");
-    for (const auto& [k, v] : j.items())
-        if (!allowed.count(k)) {
-            std::string list;
-            for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-            throw std::invalid_argument(where + ": unknown key '" + k + "' (known: " + list + ")");
-        }
+void only_keys(const json& j, const std::string& where, const std::vector<std::string>& allowed) {
+    check_known_keys(j, where, allowed);
 }
 
-Vec3 vec3(const json& j, const std::string& where) {
-    if (!j.is_array() || j.size() != 3)
-        throw std::invalid_argument(where + ": expected an array of 3 numbers");
-    return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-}
+Vec3 vec3(const json& j, const std::string& where) { return vec3_from_json(j, where); }
 
 template <typename T>
 void read(const json& j, const char* key, T& out, const std::string& where) {
@@ -85,16 +76,7 @@ Motion parse_motion(const json& j, const std::string& where) {
     return m;
 }
 
-Pose parse_pose(const json& j, const std::string& where) {
-    only_keys(j, where, {"translation_mm", "rotation_deg"});
-    Vec3 t = Vec3::Zero(), r = Vec3::Zero();
-    read_vec(j, "translation_mm", t, where);
-    read_vec(j, "rotation_deg", r, where);
-    Pose T = Pose::Identity();
-    if (r.norm() > 0) T.linear() = Eigen::AngleAxisd(r.norm() * M_PI / 180.0, r.normalized()).toRotationMatrix();
-    T.translation() = t;
-    return T;
-}
+Pose parse_pose(const json& j, const std::string& where) { return pose_from_json(j, where); }
 
 void parse_sensor(const json& j, SensorModelParams& s) {
     const std::string w = "sensor";

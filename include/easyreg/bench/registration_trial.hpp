@@ -9,7 +9,7 @@
 #include "easyreg/sim/scenario.hpp"
 #include "easyreg/core/types.hpp"
 
-namespace easyreg::sim {
+namespace easyreg::bench {
 
 struct TrialSpec {
     Vec3 rotation_deg = Vec3::Zero();  ///< anatomy rotation vector, applied after lying it flat
@@ -38,4 +38,4 @@ struct Trial {
 [[nodiscard]] Trial make_trial(const TriangleMesh& mesh_model_frame, const CameraModel& camera,
                                const TrialSpec& spec);
 
-}  // namespace easyreg::sim
+}  // namespace easyreg::bench

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "easyreg/core/roi.hpp"
 #include "easyreg/core/types.hpp"
@@ -14,9 +15,10 @@ namespace easyreg {
 
 /// A rigid pose as 16 numbers, the 4x4 matrix row by row (mm for the translation).
 [[nodiscard]] nlohmann::json pose_to_json(const Pose& T);
-/// Reads 16 numbers (a 4x4, row-major) or 12 (its top three rows, as earlier events files
-/// wrote). Throws std::invalid_argument naming `what` when the shape is wrong or the matrix
-/// is not a rigid transform.
+/// Reads 16 numbers (a 4x4, row-major), 12 (its top three rows, as earlier events files
+/// wrote), or the hand-written form {"translation_mm": [x,y,z], "rotation_deg": [rx,ry,rz]}
+/// (a rotation vector in degrees; both keys optional) that scenario files use. Throws
+/// std::invalid_argument naming `what` when the shape is wrong or the matrix is not rigid.
 [[nodiscard]] Pose pose_from_json(const nlohmann::json& j, std::string_view what);
 
 [[nodiscard]] nlohmann::json vec3_to_json(const Vec3& v);
@@ -30,6 +32,10 @@ namespace easyreg {
 /// The spelling above; also the older spellings ("type" for "shape", "none" for "everywhere",
 /// "T_camera_box" for "T_frame_box") so earlier files still load. Throws std::invalid_argument.
 [[nodiscard]] Region region_from_json(const nlohmann::json& j, std::string_view what);
+
+/// Throws std::invalid_argument unless `j` is an object whose keys are all in `known`; the
+/// message names `where`, the key, and the keys that are known.
+void check_known_keys(const nlohmann::json& j, const std::string& where, const std::vector<std::string>& known);
 
 /// A JSON object read key by key: `require` and `optional` take values, and `finish` (or the
 /// destructor's check, when nothing threw) refuses any key that was never asked for.

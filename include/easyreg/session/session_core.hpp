@@ -59,6 +59,7 @@ private:
     void deliver_reported();
     void status_tick(bool live);
     void fit_pending_tool_points(const Frame& frame);
+    void check_ticks(const Frame& frame, std::uint64_t connection);
 
     TrackingPipeline& pipeline_;
     SessionCoreParams params_;
@@ -69,6 +70,8 @@ private:
     std::optional<DepthCorrection> server_correction_;
     std::optional<ToolPointsMessage> pending_tool_points_;
     std::uint64_t connection_ = 0;  ///< the current headset session's connection
+    std::optional<std::int64_t> last_ticks_;
+    bool ticks_warned_ = false;
 
     mutable std::mutex counts_mutex_;
     SessionCounts counts_, lifetime_;
