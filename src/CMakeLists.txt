@@ -157,3 +157,12 @@ if(EASYREG_FUZZ)
   target_compile_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
+
+# The declared link graph, for scripts/check-link-deps.py (a ctest test): every library must
+# link each EasyREG library whose symbols it uses.
+set(_easyreg_graph "")
+foreach(lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking
+            easyreg_protocol easyreg_session easyreg_net easyreg_sim_headset easyreg_pcl_convert)
+  string(APPEND _easyreg_graph "${lib}: $<TARGET_PROPERTY:${lib},LINK_LIBRARIES> $<TARGET_PROPERTY:${lib},INTERFACE_LINK_LIBRARIES>\n")
+endforeach()
+file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/easyreg-link-graph.txt CONTENT "${_easyreg_graph}")

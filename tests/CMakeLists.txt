@@ -15,9 +15,11 @@ add_executable(easyreg_tests
   test_scenario.cpp
   test_simulator.cpp
   test_tls_solver.cpp
+  test_tracking.cpp
   test_protocol.cpp
-  test_server.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_baselines easyreg_calibration easyreg_tracking easyreg_net easyreg_sim_headset easyreg_protocol
+  test_server.cpp
+  test_session.cpp)
+target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_sim_headset easyreg_protocol
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
@@ -26,3 +28,10 @@ target_compile_definitions(easyreg_tests PRIVATE
   EASYREG_BINARY="$<TARGET_FILE:easyreg>")
 add_dependencies(easyreg_tests easyreg)
 gtest_discover_tests(easyreg_tests DISCOVERY_TIMEOUT 60)
+
+# Every library links what it uses (not only what every executable happens to link).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME Build.EveryLibraryLinksWhatItUses
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-link-deps.py ${PROJECT_BINARY_DIR})
+endif()

@@ -127,7 +127,8 @@ std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const 
 }
 
 bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
-                                  bool handover) {
+                                  StepKind kind) {
+    const bool handover = kind == StepKind::handover;
     const QualityGateParams& g = params_.gate;
     const PointCloud cropped = crop_to_model_box(scene, model_box_, start, params_.box_margin_mm);
     out.scene_points = cropped.size();
@@ -152,8 +153,11 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     // A step the anatomy cannot have made in the time since the last accepted frame is a
     // slide along a weak direction (RMSE and inliers stay plausible there), not motion.
     // At the handover from registration the step is measured from the refined registration
-    // pose with no time allowance.
-    const double dt = !handover && last_success_
+    // pose with no time allowance. So is re-acquisition after a loss: while the anatomy was
+    // hidden nothing says where it went, and a retry that converged away from where it was
+    // last seen has been measured locking on 38 mm off with RMSE and inliers inside the gate
+    // (tests/test_tracking.cpp); such a frame is left to global registration instead.
+    const double dt = kind == StepKind::normal && last_success_
                           ? std::max(0.0, ticks_to_seconds(frame.host_ticks - last_success_->host_ticks))
                           : 0.0;
     const PoseError step = pose_error(r.T_camera_model, start, model_box_.center());
@@ -225,7 +229,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned
                                                                  : PoseReason::few_inliers);
     const PointCloud tracking_scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
-    if (!track_from(tracking_scene, r.T_camera_model, frame, out, /*handover=*/true)) return fail(out.reason);
+    if (!track_from(tracking_scene, r.T_camera_model, frame, out, StepKind::handover)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;
     registration_support_ = out.inlier_fraction * static_cast<double>(out.scene_points);
     last_success_.reset();  // a new track starts here: no velocity across the registration
@@ -234,11 +238,11 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     accept(frame, out);
 }
 
-void TrackingPipeline::track(const Frame& frame, FrameResult& out) {
+void TrackingPipeline::track(const Frame& frame, FrameResult& out, StepKind kind) {
     const std::optional<Pose> start = predicted_start(frame);
     if (!start) return search(frame, out);
     const PointCloud scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
-    if (track_from(scene, *start, frame, out)) return accept(frame, out);
+    if (track_from(scene, *start, frame, out, kind)) return accept(frame, out);
     ++failures_;
     ++counters_.lost;
     state_ = TrackingState::lost;
@@ -253,7 +257,8 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
     out.host_ticks = frame.host_ticks;
     ++counters_.frames;
     if (!frame.consistent() || frame.width != camera_->width() || frame.height != camera_->height()) {
-        out.state = state_;
+        // Never TRACKING without this frame's pose, here too.
+        out.state = state_ == TrackingState::tracking ? TrackingState::lost : state_;
         out.reason = PoseReason::no_camera;
         return out;
     }
@@ -263,7 +268,7 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
     } else if (state_ == TrackingState::lost && failures_ >= params_.lost_after_failures) {
         // Re-register, but first try the cheap local track from the last success: after a
         // brief occlusion the anatomy is usually still where it was.
-        track(frame, out);
+        track(frame, out, StepKind::reacquire);
         if (!out.pose_valid) {
             FrameResult searched;
             searched.frame_sequence = out.frame_sequence;

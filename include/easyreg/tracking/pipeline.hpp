@@ -136,11 +136,14 @@ private:
     [[nodiscard]] Pose T_camera_region(const Frame& frame) const;
     [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only) const;
     void search(const Frame& frame, FrameResult& out);
-    void track(const Frame& frame, FrameResult& out);
+    /// How a track step is judged: a normal frame; the handover from registration (no support
+    /// to compare with yet, no time allowance); re-acquiring after a loss (no time allowance:
+    /// the local retry may only find the anatomy where it was hidden, else re-register).
+    enum class StepKind { normal, handover, reacquire };
+    void track(const Frame& frame, FrameResult& out, StepKind kind = StepKind::normal);
     /// ICP from `start` onto the box-cropped scene; fills `out` and says whether the gate passed.
-    /// `handover`: the first step after registration (no support to compare with yet).
     bool track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
-                    bool handover = false);
+                    StepKind kind = StepKind::normal);
     [[nodiscard]] std::optional<Pose> predicted_start(const Frame& frame) const;
     void accept(const Frame& frame, FrameResult& out);
     [[nodiscard]] std::optional<Pose> T_world_camera(const Frame& frame) const;
