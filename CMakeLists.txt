@@ -32,6 +32,13 @@ find_package(ZLIB REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 find_package(benchmark REQUIRED)
+# OpenIGTLink 1.11 (protocol v2, what 3D Slicer's OpenIGTLinkIF reads): Debian's package ships
+# a config with variables only, so the library gets a target here.
+find_package(OpenIGTLink REQUIRED)
+find_library(EASYREG_OPENIGTLINK_LIBRARY NAMES OpenIGTLink HINTS ${OpenIGTLink_LIBRARY_DIRS} REQUIRED)
+add_library(easyreg_openigtlink_lib INTERFACE)
+target_include_directories(easyreg_openigtlink_lib SYSTEM INTERFACE ${OpenIGTLink_INCLUDE_DIRS})
+target_link_libraries(easyreg_openigtlink_lib INTERFACE ${EASYREG_OPENIGTLINK_LIBRARY} Threads::Threads)
 # Benchmark baseline only, never the product path (Debian: libopen3d-dev).
 find_package(Open3D QUIET)
 

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli_common.hpp"
+#include "igtl_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/net/log_sink.hpp"
@@ -21,13 +22,15 @@ struct ReplayArgs {
     std::string recording, model, json, poses, correction, config;
     std::vector<double> roi;
     bool realtime = false, all_frames = false;
+    IgtlArgs igtl;
 };
 
 int run_replay(const ReplayArgs& a) {
     net::SessionConfig config;
     if (!a.config.empty()) net::apply_config_file(a.config, config);
     if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
-    session::RecordingSource source(a.recording, {a.realtime, a.all_frames});
+    // Reviewing a recording in Slicer is watching it: paced by its own timestamps.
+    session::RecordingSource source(a.recording, {a.realtime || a.igtl.enabled(), a.all_frames});
     const PointCloud model = load_model_cloud(a.model);
     TrackingPipeline pipeline(model, source.camera(), config.pipeline);
     if (source.T_rig_camera()) pipeline.set_T_rig_camera(*source.T_rig_camera());
@@ -39,6 +42,7 @@ int run_replay(const ReplayArgs& a) {
     auto report = std::make_shared<session::ReportSink>();
     core.add_sink(report, {"report", 16});
     if (!a.poses.empty()) core.add_sink(std::make_shared<session::PosesJsonlSink>(a.poses), {"poses", 16});
+    const auto igtl_sink = attach_igtl(core, a.igtl, model);
 
     const auto t0 = std::chrono::steady_clock::now();
     core.run(source);
@@ -77,6 +81,7 @@ void register_replay(CLI::App& app) {
     cmd->add_option("--config", args->config, "JSON overriding pipeline settings (docs/cli.md)")->check(CLI::ExistingFile);
     cmd->add_flag("--realtime", args->realtime, "pace frames by their host timestamps instead of as fast as possible");
     cmd->add_flag("--all-frames", args->all_frames, "also process the frames the server dropped");
+    add_igtl_options(*cmd, args->igtl);
     cmd->callback([args] { run_guarded("replay", [&] { return run_replay(*args); }); });
 }
 

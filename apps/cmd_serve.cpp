@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "igtl_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/net/log_sink.hpp"
 #include "easyreg/net/server.hpp"
@@ -28,6 +29,7 @@ struct ServeArgs {
     std::string model, bind = "127.0.0.1", token, camera, correction, record, config;
     int port = 9100;
     double max_seconds = 0.0;
+    IgtlArgs igtl;
 };
 
 int run_serve(const ServeArgs& a) {
@@ -53,6 +55,8 @@ int run_serve(const ServeArgs& a) {
         // About 6 s of frames (1 MB each) may wait for a slow disk before the oldest is lost.
         core.add_sink(recorder, {"recording", 256});
     }
+
+    const auto igtl_sink = attach_igtl(core, a.igtl, model);
 
     net::ServerConfig& sc = config.server;
     sc.bind = a.bind;
@@ -113,6 +117,7 @@ void register_serve(CLI::App& app) {
         ->check(CLI::ExistingFile);
     cmd->add_option("--max-seconds", args->max_seconds, "stop after this long (0: until SIGINT/SIGTERM)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
+    add_igtl_options(*cmd, args->igtl);
     cmd->callback([args] { run_guarded("serve", [&] { return run_serve(*args); }); });
 }
 

@@ -8,6 +8,8 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev libceres-dev libflann-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libnanoflann-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopenigtlink-dev   # the OpenIGTLink output for 3D Slicer (serve --igtl-port)
+  openigtlink-examples # OpenIGTLink's own example clients, built by the tests as a peer
   opencv-doc   # OpenCV's chessboard photographs, used by the calibration tests
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.

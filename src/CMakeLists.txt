@@ -136,6 +136,11 @@ add_library(easyreg_net STATIC
 target_link_libraries(easyreg_net PUBLIC easyreg_protocol easyreg_session Threads::Threads PRIVATE spdlog::spdlog)
 target_compile_options(easyreg_net PRIVATE ${EASYREG_WARNINGS})
 
+# OpenIGTLink output (3D Slicer): a session sink; messages packed by libopenigtlink.
+add_library(easyreg_igtl STATIC igtl/igtl_messages.cpp igtl/igtl_sink.cpp)
+target_link_libraries(easyreg_igtl PUBLIC easyreg_session PRIVATE easyreg_net easyreg_openigtlink_lib)
+target_compile_options(easyreg_igtl PRIVATE ${EASYREG_WARNINGS})
+
 # Test and demo harness (never in the server): a simulated HoloLens 2 over a real socket.
 add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_source.cpp)
 target_link_libraries(easyreg_sim_headset PUBLIC easyreg_sim easyreg_net easyreg_session)
@@ -162,7 +167,7 @@ endif()
 # link each EasyREG library whose symbols it uses.
 set(_easyreg_graph "")
 foreach(lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking
-            easyreg_protocol easyreg_session easyreg_net easyreg_sim_headset easyreg_pcl_convert)
+            easyreg_protocol easyreg_session easyreg_net easyreg_igtl easyreg_sim_headset easyreg_pcl_convert)
   string(APPEND _easyreg_graph "${lib}: $<TARGET_PROPERTY:${lib},LINK_LIBRARIES> $<TARGET_PROPERTY:${lib},INTERFACE_LINK_LIBRARIES>\n")
 endforeach()
 file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/easyreg-link-graph.txt CONTENT "${_easyreg_graph}")

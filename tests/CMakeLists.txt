@@ -6,6 +6,7 @@ add_executable(easyreg_tests
   test_camera.cpp
   test_cli.cpp
   test_frame_cloud.cpp
+  test_igtl.cpp
   test_global_registration.cpp
   test_icp.cpp
   test_depth_correction.cpp
@@ -19,14 +20,22 @@ add_executable(easyreg_tests
   test_protocol.cpp
   test_server.cpp
   test_session.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_sim_headset easyreg_protocol
+target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
   EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"
   EASYREG_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   EASYREG_BINARY="$<TARGET_FILE:easyreg>")
-add_dependencies(easyreg_tests easyreg)
+add_dependencies(easyreg_tests easyreg igtl_receive_client)
+
+# OpenIGTLink's own example client (Debian: openigtlink-examples), built as a peer the tests
+# run against `serve --igtl-port`: we do not write the client that checks our output.
+set(EASYREG_IGTL_EXAMPLES /usr/share/doc/openigtlink-examples/examples CACHE PATH "OpenIGTLink's example sources")
+add_executable(igtl_receive_client ${EASYREG_IGTL_EXAMPLES}/Receiver/ReceiveClient.cxx)
+target_link_libraries(igtl_receive_client PRIVATE easyreg_openigtlink_lib)
+target_compile_options(igtl_receive_client PRIVATE -w)  # not our code
+target_compile_definitions(easyreg_tests PRIVATE EASYREG_IGTL_RECEIVE_CLIENT="$<TARGET_FILE:igtl_receive_client>")
 gtest_discover_tests(easyreg_tests DISCOVERY_TIMEOUT 60)
 
 # Every library links what it uses (not only what every executable happens to link).

@@ -7,7 +7,7 @@
 #include <cerrno>
 #include <stdexcept>
 
-#include "socket.hpp"
+#include "easyreg/net/socket.hpp"
 
 namespace easyreg::net {
 

@@ -18,7 +18,7 @@
 #include "easyreg/core/ticks.hpp"
 
 #include "easyreg/net/headset_sink.hpp"
-#include "socket.hpp"
+#include "easyreg/net/socket.hpp"
 
 namespace easyreg::net {
 namespace {

@@ -1,5 +1,5 @@
 #pragma once
-// Thin POSIX socket helpers for the server and the headset client (IPv4 TCP).
+// Thin POSIX socket helpers (IPv4 TCP) for the servers (headset, OpenIGTLink) and the client.
 #include <chrono>
 #include <cstdint>
 #include <string>
