@@ -3,7 +3,11 @@
 // the medians over the runs of every session-report figure that has a target (docs/benchmarks.md).
 #include <spdlog/spdlog.h>
 
+#include <sys/socket.h>
+
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <iomanip>
 #include <map>
 #include <iostream>
@@ -14,7 +18,9 @@
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/model_prep.hpp"
+#include "easyreg/igtl/igtl_sink.hpp"
 #include "easyreg/net/server.hpp"
+#include "easyreg/net/socket.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/scenario.hpp"
 
@@ -24,6 +30,46 @@ namespace {
 struct BenchSessionArgs {
     std::string model, scenario, json;
     int runs = 3, frames = -1;
+    bool igtl_stress = false;
+};
+
+/// `--igtl-stress`: the OpenIGTLink sink with the clients that should not matter to tracking —
+/// one that reads everything, one that never reads, one that leaves mid-message, and 20 that
+/// connect at once (the cap is 16).
+struct IgtlStress {
+    std::shared_ptr<igtl::IgtlSink> sink;
+    std::vector<net::detail::Fd> idle;
+    std::thread reader;
+    std::atomic<bool> stop{false};
+    std::atomic<std::uint64_t> bytes_read{0};
+
+    IgtlStress(session::SessionCore& core, const PointCloud& model) {
+        igtl::IgtlParams p;
+        p.port = 0;
+        sink = std::make_shared<igtl::IgtlSink>(p, model);
+        core.add_sink(sink, {"openigtlink", 8});
+        const int port = sink->port();
+        auto reading = std::make_shared<net::detail::Fd>(net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2)));
+        reader = std::thread([this, reading] {
+            std::vector<std::uint8_t> buf(1 << 16);
+            while (!stop) {
+                const ssize_t n = ::recv(reading->get(), buf.data(), buf.size(), 0);
+                if (n <= 0) break;
+                bytes_read += static_cast<std::uint64_t>(n);
+            }
+        });
+        idle.push_back(net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2)));  // never reads
+        {
+            net::detail::Fd leaver = net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2));
+            std::uint8_t some[10];
+            (void)::recv(leaver.get(), some, sizeof some, MSG_WAITALL);
+        }
+        for (int i = 0; i < 20; ++i) idle.push_back(net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2)));
+    }
+    ~IgtlStress() {
+        stop = true;
+        if (reader.joinable()) reader.join();
+    }
 };
 
 /// The figures with targets, from one session report (none → NaN).
@@ -67,6 +113,8 @@ int run_bench_session(const BenchSessionArgs& a) {
     net::ServerConfig config;
     config.port = 0;
     config.model_points = static_cast<std::uint32_t>(model.size());
+    std::unique_ptr<IgtlStress> stress;
+    if (a.igtl_stress) stress = std::make_unique<IgtlStress>(core, model);
     net::Server server(config, core);
     server.start();
     spdlog::set_level(spdlog::level::warn);  // the server's status lines would drown the table
@@ -91,6 +139,14 @@ int run_bench_session(const BenchSessionArgs& a) {
         std::cout << "\n";
     }
     server.stop();
+    if (stress) {
+        const auto c = stress->sink->counts();
+        std::cout << "OpenIGTLink: " << c.clients_accepted << " clients accepted, " << c.clients_refused << " refused, "
+                  << c.messages_queued << " messages queued, " << c.messages_dropped << " dropped (clients that fell behind), "
+                  << stress->bytes_read / 1024 << " KiB read by the reading client\n";
+        out["igtl"] = {{"clients_accepted", c.clients_accepted}, {"clients_refused", c.clients_refused},
+                       {"messages_queued", c.messages_queued}, {"messages_dropped", c.messages_dropped}};
+    }
     nlohmann::json med;
     std::cout << "median over " << a.runs << " runs:\n";
     for (const auto& [name, v] : across) {
@@ -116,6 +172,8 @@ void register_bench_session(CLI::App& bench) {
     cmd->add_option("--runs", args->runs, "sessions to play")->capture_default_str()->check(CLI::Range(1, 100));
     cmd->add_option("--frames", args->frames, "frames per session (overrides the scenario)")->check(CLI::Range(1, 1000000));
     cmd->add_option("--json", args->json, "write every run's report and the medians");
+    cmd->add_flag("--igtl-stress", args->igtl_stress, "also serve OpenIGTLink to a reading client, one that never reads, "
+                                                      "one that leaves mid-message and 20 more at once");
     cmd->callback([args] { run_guarded("bench session", [&] { return run_bench_session(*args); }); });
 }
 

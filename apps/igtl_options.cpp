@@ -21,7 +21,12 @@ std::shared_ptr<igtl::IgtlSink> attach_igtl(session::SessionCore& core, const Ig
     p.bind = a.bind;
     p.port = a.port;
     p.scene_hz = a.scene_hz;
-    auto sink = std::make_shared<igtl::IgtlSink>(p, model);
+    std::shared_ptr<igtl::IgtlSink> sink;
+    try {
+        sink = std::make_shared<igtl::IgtlSink>(p, model);
+    } catch (const std::runtime_error& e) {
+        throw std::runtime_error(std::string("--igtl-port: ") + e.what());
+    }
     if (!net::detail::is_loopback(a.bind))
         spdlog::warn("OpenIGTLink listens on {}:{}: it has no authentication, so anyone who can reach that address can "
                      "read the poses (EasyREG accepts no commands over it)", a.bind, sink->port());

@@ -14,6 +14,7 @@
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/raycast.hpp"
 #include "easyreg/io/recording.hpp"
+#include "easyreg/net/socket.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -379,6 +380,16 @@ TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
     r = run("serve --model " + q(dir / "cloud.ply") + " --port 0 --max-seconds 1");
     EXPECT_EQ(r.code, 3) << r.out;  // a cloud without normals is not a model
     EXPECT_NE(r.out.find("prepare"), std::string::npos) << r.out;
+    // OpenIGTLink beyond loopback runs, with a warning that it has no authentication; a port
+    // another program holds is an error naming the address.
+    r = run("serve --model " + q(mesh) + " --port 0 --max-seconds 1 --igtl-port 0 --igtl-bind 0.0.0.0");
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("no authentication"), std::string::npos) << r.out;
+    net::detail::Fd holder = net::detail::listen_tcp("127.0.0.1", 0);
+    const int held = net::detail::local_port(holder.get());
+    r = run("serve --model " + q(mesh) + " --port 0 --max-seconds 1 --igtl-port " + std::to_string(held));
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_NE(r.out.find("127.0.0.1:" + std::to_string(held)), std::string::npos) << r.out;
 }
 
 }  // namespace
