@@ -3,6 +3,7 @@
 // the medians over the runs of every session-report figure that has a target (docs/benchmarks.md).
 #include <spdlog/spdlog.h>
 
+#include <poll.h>
 #include <sys/socket.h>
 
 #include <atomic>
@@ -53,16 +54,20 @@ struct IgtlStress {
         reader = std::thread([this, reading] {
             std::vector<std::uint8_t> buf(1 << 16);
             while (!stop) {
+                pollfd pfd{reading->get(), POLLIN, 0};
+                if (::poll(&pfd, 1, 100) <= 0) continue;
                 const ssize_t n = ::recv(reading->get(), buf.data(), buf.size(), 0);
-                if (n <= 0) break;
-                bytes_read += static_cast<std::uint64_t>(n);
+                if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) break;
+                if (n > 0) bytes_read += static_cast<std::uint64_t>(n);
             }
         });
         idle.push_back(net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2)));  // never reads
         {
+            // Takes the first bytes of the model POLYDATA, then leaves in the middle of it.
             net::detail::Fd leaver = net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2));
+            pollfd pfd{leaver.get(), POLLIN, 0};
             std::uint8_t some[10];
-            (void)::recv(leaver.get(), some, sizeof some, MSG_WAITALL);
+            if (::poll(&pfd, 1, 2000) == 1) (void)::recv(leaver.get(), some, sizeof some, 0);
         }
         for (int i = 0; i < 20; ++i) idle.push_back(net::detail::connect_tcp("127.0.0.1", port, std::chrono::seconds(2)));
     }

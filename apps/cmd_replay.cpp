@@ -49,6 +49,9 @@ int run_replay(const ReplayArgs& a) {
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     if (source.damage().any()) spdlog::warn("{}: {}", a.recording, source.damage().describe());
+    for (const auto& c : core.sink_counts())
+        if (c.failures > 0) throw OutputError("replay: the " + c.name + " output failed (" + std::to_string(c.failures) +
+                                              " times; the first is in the log above)");
     const auto& c = pipeline.counters();
     std::cout << "replayed " << core.lifetime_counts().frames_processed << " frames in " << wall_s << " s ("
               << source.dropped_at_source() << " the server had dropped, skipped): tracked " << c.tracked

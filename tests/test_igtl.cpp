@@ -11,6 +11,7 @@
 #include <igtlStatusMessage.h>
 #include <igtlStringMessage.h>
 #include <igtlTransformMessage.h>
+#include <poll.h>
 #include <sys/socket.h>
 
 #include <atomic>
@@ -230,9 +231,12 @@ TEST(OpenIgtLink, AClientThatNeverReadsLosesMessagesAndHoldsUpNobody) {
     const int small = 1024;
     ::setsockopt(stalled.get(), SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
     {
+        // Takes the first bytes of the model POLYDATA, then leaves in the middle of it.
         net::detail::Fd leaver = net::detail::connect_tcp("127.0.0.1", s.igtl->port(), 2s);
+        pollfd pfd{leaver.get(), POLLIN, 0};
         std::uint8_t partial[10];
-        (void)::recv(leaver.get(), partial, sizeof partial, MSG_WAITALL);
+        ASSERT_EQ(::poll(&pfd, 1, 2000), 1);
+        ASSERT_EQ(::recv(leaver.get(), partial, sizeof partial, 0), 10);
     }
     std::vector<net::detail::Fd> crowd;
     for (int i = 0; i < 20; ++i) crowd.push_back(net::detail::connect_tcp("127.0.0.1", s.igtl->port(), 2s));

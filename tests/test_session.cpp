@@ -6,12 +6,14 @@
 
 #include <thread>
 
+#include "easyreg/core/errors.hpp"
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/io/anatomy_io.hpp"
 #include "easyreg/io/json_codec.hpp"
 #include "easyreg/session/events_file.hpp"
 #include "easyreg/session/recording_sink.hpp"
 #include "easyreg/session/session_core.hpp"
+#include "easyreg/sim/simulator_source.hpp"
 #include "test_support.hpp"
 
 namespace easyreg::session {
@@ -162,6 +164,44 @@ TEST(SessionCore, SinksSeeEventsStatusAndFramesInOrderAndCountsStartOverPerSessi
     EXPECT_EQ(core.lifetime_counts().frames_processed, 3u);
 }
 
+TEST(SessionCore, AFramesOwnStatusFollowsItAndEveryTrackingFrameIsCountedOnce) {
+    // The simulator as the source: a registering first frame, then tracking.
+    const TriangleMesh mesh = load_anatomy_mesh(test::bundled_data("spine_lumbar_L1-L5_vhm.ply"));
+    sim::Scenario sc = sim::make_scenario(mesh);
+    sc.frames = 3;
+    const sim::Simulator simulator(mesh, *model().camera, sc);
+    TrackingPipeline pipeline(model().cloud, model().camera);
+    SessionCore core(pipeline);
+    auto rec = std::make_shared<Recorder>();
+    core.add_sink(rec, {"rec", 100});
+    sim::SimulatorSource source(simulator, model().cloud, model().camera);
+    core.run(source);
+    const auto at = [&](const std::string& what) { return std::find(rec->log.begin(), rec->log.end(), what) - rec->log.begin(); };
+    ASSERT_LT(at("status:registered"), static_cast<long>(rec->log.size())) << "frame 0 registers";
+    EXPECT_LT(at("frame:0"), at("status:registered")) << "the POSE goes before the STATUS about it";
+    EXPECT_LT(at("frame:0"), at("status:state"));
+    EXPECT_LT(at("status:correction_applied"), at("status:registered")) << "fitted on frame 0, before it registered";
+    EXPECT_EQ(rec->frames, std::vector<std::uint64_t>({0, 1, 2}));
+}
+
+TEST(SessionCore, AFailingSinkIsToldOnceAndTheOthersGoOn) {
+    struct Throwing : SessionSink {
+        void on_frame(const SessionFrame&) override { throw OutputError("disk full"); }
+    };
+    TrackingPipeline pipeline(model().cloud, model().camera);
+    SessionCore core(pipeline);
+    core.add_sink(std::make_shared<Throwing>(), {"poses", 4});
+    auto rec = std::make_shared<Recorder>();
+    core.add_sink(rec, {"rec", 100});
+    ScriptedSource source;
+    source.is_live = false;
+    source.batches = one_frame_per_batch(6);
+    core.run(source);
+    EXPECT_EQ(rec->frames.size(), 6u);
+    EXPECT_EQ(core.sink_counts()[0].failures, 6u);
+    EXPECT_EQ(std::count(rec->log.begin(), rec->log.end(), "status:error"), 1);
+}
+
 TEST(SessionCore, AClockThatRunsBackwardsIsReportedOnce) {
     TrackingPipeline pipeline(model().cloud, model().camera);
     SessionCore core(pipeline);
@@ -231,6 +271,7 @@ TEST(EventsFile, EveryEventRoundTripsAndUnknownKeysAreRefused) {
         const auto j = event_to_json(e);
         EXPECT_EQ(event_to_json(event_from_json(j)), j);
     }
+    EXPECT_TRUE(std::holds_alternative<SessionEnd>(event_from_json(event_to_json(SessionEnd{}))));
     auto j = event_to_json(CommandMessage{Command::reset});
     j["comand"] = "typo";
     EXPECT_THROW((void)event_from_json(j), std::invalid_argument);

@@ -21,17 +21,31 @@ namespace easyreg::igtl {
 
 using detail::Bytes;
 using net::detail::Fd;
-using Message = std::shared_ptr<const Bytes>;
-
 namespace {
+
+/// A packed message, shared by every client's queue. The model and STATUS are never dropped
+/// for a client that falls behind (it would show no anatomy, or a wrong state); the per-frame
+/// STRING, TRANSFORMs and SceneCloud are, oldest first.
+struct Packed {
+    Bytes bytes;
+    bool droppable = true;
+};
+using Message = std::shared_ptr<const Packed>;
+
+Message make(Bytes b, bool droppable = true) { return std::make_shared<const Packed>(Packed{std::move(b), droppable}); }
 
 struct Client {
     Fd fd;
     std::deque<Message> queue;
     std::size_t sent_of_front = 0;  ///< bytes of queue.front() already sent
     std::size_t queued_bytes = 0;
+    session::Clock::time_point last_progress = session::Clock::now();  ///< last byte sent (or queue empty)
     bool open = true;
 };
+
+/// A client that has taken nothing for this long while messages wait is dead or stuck: its
+/// slot goes to someone else.
+constexpr double kStuckClientSeconds = 10.0;
 
 int status_code(TrackingState s) {
     switch (s) {
@@ -45,7 +59,7 @@ int status_code(TrackingState s) {
 Message state_status(TrackingState s, PoseReason why, std::int64_t ticks) {
     std::string text = state_name(s);
     if (s != TrackingState::tracking && why != PoseReason::none) text += std::string(": ") + reason_name(why);
-    return std::make_shared<const Bytes>(detail::status_message("EasyREG", status_code(s), state_name(s), text, {ticks}));
+    return make(detail::status_message("EasyREG", status_code(s), state_name(s), text, {ticks}), false);
 }
 
 }  // namespace
@@ -64,6 +78,11 @@ struct IgtlSink::Impl {
     bool stopping = false;
     session::Clock::time_point last_scene{};
 
+    ~Impl() {
+        for (int fd : wake_pipe)
+            if (fd >= 0) ::close(fd);
+    }
+
     void wake() {
         const char c = 1;
         [[maybe_unused]] auto n = ::write(wake_pipe[1], &c, 1);
@@ -81,23 +100,36 @@ struct IgtlSink::Impl {
             std::lock_guard lock(mutex);
             for (auto& c : clients) {
                 c->queue.push_back(m);
-                c->queued_bytes += m->size();
+                c->queued_bytes += m->bytes.size();
                 ++counts.messages_queued;
-                while (c->queued_bytes > params.max_queued_bytes && c->queue.size() > 1) {
-                    const std::size_t victim = c->sent_of_front > 0 ? 1 : 0;
-                    c->queued_bytes -= c->queue[victim]->size();
-                    c->queue.erase(c->queue.begin() + static_cast<std::ptrdiff_t>(victim));
-                    ++counts.messages_dropped;
-                }
+                drop_oldest_over_budget(*c);
             }
         }
         wake();
     }
 
+    void drop_oldest_over_budget(Client& c) {
+        // Never the message half on the wire (the front, once started), never a keeper.
+        for (std::size_t i = c.sent_of_front > 0 ? 1 : 0; c.queued_bytes > params.max_queued_bytes && i < c.queue.size();) {
+            if (!c.queue[i]->droppable) {
+                ++i;
+                continue;
+            }
+            c.queued_bytes -= c.queue[i]->bytes.size();
+            c.queue.erase(c.queue.begin() + static_cast<std::ptrdiff_t>(i));
+            ++counts.messages_dropped;
+        }
+    }
+
     void accept_clients() {
         while (true) {
             Fd fd(::accept4(listener.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
-            if (!fd.valid()) return;
+            if (!fd.valid()) {
+                // Out of descriptors: the listener stays readable, so back off instead of spinning.
+                if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
+                    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+                return;
+            }
             std::lock_guard lock(mutex);
             if (clients.size() >= params.max_clients) {
                 ++counts.clients_refused;
@@ -114,31 +146,35 @@ struct IgtlSink::Impl {
             for (const Message& m : {model_polydata, last_status})
                 if (m) {
                     c->queue.push_back(m);
-                    c->queued_bytes += m->size();
+                    c->queued_bytes += m->bytes.size();
                 }
             clients.push_back(std::move(c));
             ++counts.clients_accepted;
         }
     }
 
-    /// Reads and discards (OpenIGTLink carries no command EasyREG accepts); false when closed.
+    /// Reads and discards (OpenIGTLink carries no command EasyREG accepts), at most 64 KB a
+    /// turn so a client that keeps sending cannot hold the thread; false when it closed.
     static bool drain_input(Client& c) {
         std::uint8_t sink[4096];
-        while (true) {
+        for (int turn = 0; turn < 16; ++turn) {
             const ssize_t n = ::recv(c.fd.get(), sink, sizeof sink, MSG_DONTWAIT);
             if (n > 0) continue;
             if (n == 0) return false;
             return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
         }
+        return true;
     }
 
     static bool write_queued(Client& c) {
+        if (c.queue.empty()) c.last_progress = session::Clock::now();
         while (!c.queue.empty()) {
-            const Bytes& m = *c.queue.front();
+            const Bytes& m = c.queue.front()->bytes;
             const ssize_t n = ::send(c.fd.get(), m.data() + c.sent_of_front, m.size() - c.sent_of_front,
                                      MSG_DONTWAIT | MSG_NOSIGNAL);
             if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
             c.sent_of_front += static_cast<std::size_t>(n);
+            c.last_progress = session::Clock::now();
             if (c.sent_of_front < m.size()) return true;
             c.queued_bytes -= m.size();
             c.queue.pop_front();
@@ -169,6 +205,9 @@ struct IgtlSink::Impl {
                 const short ev = fds[i + 2].revents;
                 if ((ev & (POLLIN | POLLHUP | POLLERR)) && !drain_input(c)) c.open = false;
                 if (c.open && !write_queued(c)) c.open = false;
+                if (c.open && !c.queue.empty() &&
+                    std::chrono::duration<double>(session::Clock::now() - c.last_progress).count() > kStuckClientSeconds)
+                    c.open = false;
             }
             const auto before = clients.size();
             clients.erase(std::remove_if(clients.begin(), clients.end(), [](const auto& c) { return !c->open; }),
@@ -182,16 +221,12 @@ IgtlSink::IgtlSink(IgtlParams params, const PointCloud& model) : impl_(std::make
     impl_->params = std::move(params);
     impl_->listener = net::detail::listen_tcp(impl_->params.bind, impl_->params.port, 16);
     if (::pipe2(impl_->wake_pipe, O_NONBLOCK | O_CLOEXEC) != 0) throw std::runtime_error("OpenIGTLink: pipe failed");
-    impl_->model_polydata = std::make_shared<const Bytes>(detail::polydata_message("AnatomyModel", model.points, {0}));
+    impl_->model_polydata = make(detail::polydata_message("AnatomyModel", model.points, {0}), false);
     impl_->last_status = state_status(TrackingState::searching, PoseReason::none, 0);
     impl_->io = std::thread([this] { impl_->loop(); });
 }
 
-IgtlSink::~IgtlSink() {
-    on_close();
-    for (int fd : impl_->wake_pipe)
-        if (fd >= 0) ::close(fd);
-}
+IgtlSink::~IgtlSink() { on_close(); }
 
 int IgtlSink::port() const { return net::detail::local_port(impl_->listener.get()); }
 
@@ -213,14 +248,14 @@ void IgtlSink::on_frame(const session::SessionFrame& f) {
                                     {"reason", reason_name(r.reason)}, {"pose_valid", r.pose_valid},
                                     {"rmse_mm", r.rmse_mm}, {"inlier_fraction", r.inlier_fraction},
                                     {"scene_points", r.scene_points}, {"latency_ms", f.latency_ms}};
-    impl_->broadcast(std::make_shared<const Bytes>(detail::string_message("AnatomyPoseQuality", quality.dump(), at)));
+    impl_->broadcast(make(detail::string_message("AnatomyPoseQuality", quality.dump(), at)));
     if (r.pose_valid) {
-        impl_->broadcast(std::make_shared<const Bytes>(detail::transform_message("AnatomyToCamera", r.T_camera_model, at)));
+        impl_->broadcast(make(detail::transform_message("AnatomyToCamera", r.T_camera_model, at)));
         if (r.T_world_model) {
             impl_->broadcast(
-                std::make_shared<const Bytes>(detail::transform_message("AnatomyToWorld", *r.T_world_model, at)));
+                make(detail::transform_message("AnatomyToWorld", *r.T_world_model, at)));
             const Pose T_world_camera = *r.T_world_model * r.T_camera_model.inverse();
-            impl_->broadcast(std::make_shared<const Bytes>(detail::transform_message("CameraToWorld", T_world_camera, at)));
+            impl_->broadcast(make(detail::transform_message("CameraToWorld", T_world_camera, at)));
         }
     }
     const auto now = session::Clock::now();
@@ -231,14 +266,14 @@ void IgtlSink::on_frame(const session::SessionFrame& f) {
         FrameCloudParams fp;
         fp.pixel_stride = p.scene_pixel_stride;
         const FrameCloud cloud = frame_to_cloud(*f.frame, *f.camera, fp);
-        impl_->broadcast(std::make_shared<const Bytes>(detail::polydata_message("SceneCloud", cloud.cloud.points, at)));
+        impl_->broadcast(make(detail::polydata_message("SceneCloud", cloud.cloud.points, at)));
     }
 }
 
 void IgtlSink::on_status(const session::StatusEvent& status, std::uint64_t) {
     const auto* s = std::get_if<session::StateChanged>(&status);
     if (!s) return;
-    const Message m = state_status(s->to, s->reason, 0);
+    const Message m = state_status(s->to, s->reason, s->host_ticks);
     {
         std::lock_guard lock(impl_->mutex);
         impl_->last_status = m;

@@ -58,6 +58,7 @@ bool send_message(Session& s, const Message& m, std::chrono::milliseconds timeou
 }
 
 using session::SessionEvent;
+using session::SessionEnd;
 using session::SessionStart;
 using session::SourceBatch;
 using session::SourceEvent;
@@ -90,10 +91,7 @@ struct Server::Impl : session::FrameSource {
     mutable std::mutex stats_mutex;
     ServerStats stats;
 
-    Impl(ServerConfig c, session::SessionCore& k) : config(std::move(c)), core(k) {
-        core.add_sink(std::make_shared<HeadsetSink>([this](std::uint64_t id, const Message& m) { send_to(id, m); }),
-                      {"headset", 64});
-    }
+    Impl(ServerConfig c, session::SessionCore& k) : config(std::move(c)), core(k) {}
 
     // ---- the session core's frame source (processing thread) ------------------------------
     bool live() const override { return true; }
@@ -156,6 +154,7 @@ struct Server::Impl : session::FrameSource {
         }
         pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
         linger_close(*s);
+        if (was_session) enqueue(SourceEvent{session::SessionEnd{}, s->id});
         if (was_session) spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
         else spdlog::info("connection {} ({}) closed: {}", s->id, s->peer, why);
     }
@@ -219,8 +218,9 @@ struct Server::Impl : session::FrameSource {
         }
         spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, h.device, h.app,
                      h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
-        enqueue(SourceEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
+        // WELCOME first: nothing about the session (its first STATUS) may reach the headset before it.
         send_message(*s, Welcome{config.server_name, config.model_name, config.model_points}, send_timeout());
+        enqueue(SourceEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
     }
 
     void handle(const std::shared_ptr<Session>& sp, Message&& m) {
@@ -416,6 +416,11 @@ Server::Server(ServerConfig config, session::SessionCore& core)
     if (c.port < 0 || c.port > 65535) throw std::invalid_argument("port " + std::to_string(c.port) + " is out of range");
     impl_->listener = detail::listen_tcp(c.bind, c.port);
     if (::pipe2(impl_->wake_pipe, O_NONBLOCK | O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+    // Last, so a server that failed to start leaves no sink behind in the core. A few POSEs
+    // may wait for a slow link; beyond that the oldest unsent go (they would be stale).
+    Impl* impl = impl_.get();
+    core.add_sink(std::make_shared<HeadsetSink>([impl](std::uint64_t id, const Message& m) { impl->send_to(id, m); }),
+                  {"headset", 8});
 }
 
 Server::~Server() {

@@ -70,6 +70,7 @@ void apply_config_file(const std::string& path, SessionConfig& c) {
         if (c.pipeline.tracking_pixel_stride < 1 || c.pipeline.registration_pixel_stride < 1)
             throw std::invalid_argument("pixel strides must be at least 1");
         if (c.server.queue_frames < 1) throw std::invalid_argument("server.queue_frames must be at least 1");
+        if (!(c.server.status_interval_s >= 0.05)) throw std::invalid_argument("server.status_interval_s must be at least 0.05");
     } catch (const json::exception& e) {
         throw InputError(path + ": " + e.what());
     } catch (const std::invalid_argument& e) {

@@ -39,6 +39,7 @@ struct ToJson {
         return {{"type", "tool_points"}, {"frame", frame_name(e.frame)}, {"points_mm", pts}};
     }
     json operator()(const CommandMessage& e) const { return {{"type", "command"}, {"command", command_name(e.command)}}; }
+    json operator()(const SessionEnd&) const { return {{"type", "session_end"}}; }
 };
 
 }  // namespace
@@ -67,6 +68,8 @@ SessionEvent event_from_json(const json& j) {
         if (!pts.is_array()) throw std::invalid_argument("event.points_mm must be an array");
         for (const auto& p : pts) m.points_mm.push_back(vec3_from_json(p, "event.points_mm[]"));
         out = m;
+    } else if (type == "session_end") {
+        out = SessionEnd{};
     } else if (type == "command") {
         out = CommandMessage{command_from(o.require_as<std::string>("command"))};
     } else {

@@ -31,6 +31,9 @@ void PosesJsonlSink::on_frame(const SessionFrame& f) {
     if (!out_) throw OutputError(path_.string() + ": write failed");
 }
 
-void PosesJsonlSink::on_close() { out_.close(); }
+void PosesJsonlSink::on_close() {
+    out_.close();
+    if (!out_) throw OutputError(path_.string() + ": write failed");
+}
 
 }  // namespace easyreg::session

@@ -25,7 +25,11 @@ void RecordingSink::on_event(const SessionEvent& event, std::uint64_t) {
     // Until the first frame opens the recording, events wait here: an existing recording of
     // the same name is never left beside a truncated events file.
     pending_events_.push_back(json{{"before_frame", recorded_.load()}, {"event", event_to_json(event)}}.dump());
-    flush_events();
+    try {
+        flush_events();
+    } catch (const std::exception& e) {
+        fail(e.what());
+    }
 }
 
 void RecordingSink::flush_events() {
@@ -62,17 +66,20 @@ void RecordingSink::on_frame(const SessionFrame& f) {
         flush_events();
         writer_->append(*f.frame, std::nullopt, !f.result.has_value());
         ++recorded_;
-    } catch (const OutputError& e) {
+    } catch (const std::exception& e) {
         fail(e.what());
     }
 }
 
 void RecordingSink::on_close() {
+    if (closed_ && !writer_) return;
     closed_ = true;
-    if (writer_) {
-        writer_->close();
-        writer_.reset();
+    try {
+        if (writer_) writer_->close();
+    } catch (const std::exception& e) {
+        if (report_) report_(SessionError{std::string("closing the recording: ") + e.what()});
     }
+    writer_.reset();
     if (events_.is_open()) events_.close();
 }
 

@@ -28,12 +28,26 @@ SessionCore::~SessionCore() {
 }
 
 void SessionCore::add_sink(std::shared_ptr<SessionSink> sink, SinkOptions options) {
-    sinks_.push_back(std::make_unique<SinkRunner>(std::move(sink), std::move(options)));
+    sinks_.push_back(std::make_unique<SinkRunner>(std::move(sink), std::move(options),
+                                                  [this](std::string what) { report(SessionError{std::move(what)}); }));
 }
 
 void SessionCore::report(StatusEvent event, std::uint64_t connection) {
     std::lock_guard lock(reported_mutex_);
     reported_.emplace_back(std::move(event), connection);
+}
+
+void SessionCore::drain_sinks() {
+    // What sinks report while they empty their queues (a recording that fails at the end) is
+    // delivered too, before anything closes.
+    for (int round = 0; round < 3; ++round) {
+        for (auto& s : sinks_) s->drain();
+        {
+            std::lock_guard lock(reported_mutex_);
+            if (reported_.empty()) return;
+        }
+        deliver_reported();
+    }
 }
 
 void SessionCore::deliver_reported() {
@@ -42,10 +56,15 @@ void SessionCore::deliver_reported() {
         std::lock_guard lock(reported_mutex_);
         reported.swap(reported_);
     }
-    for (auto& [event, connection] : reported) emit_status(std::move(event), connection);
+    // Reported from outside the loop without a connection: the current headset's concern.
+    for (auto& [event, connection] : reported) emit_status(std::move(event), connection ? connection : connection_);
 }
 
 void SessionCore::emit_status(StatusEvent event, std::uint64_t connection) {
+    if (defer_status_) {  // a frame's own status follows its SessionFrame (POSE, then STATUS)
+        deferred_.emplace_back(std::move(event), connection);
+        return;
+    }
     for (auto& s : sinks_) s->push(detail::StatusItem{event, connection}, blocking_);
 }
 
@@ -67,6 +86,20 @@ std::vector<SinkCounts> SessionCore::sink_counts() const {
 
 void SessionCore::apply(const SourceEvent& e) {
     for (auto& s : sinks_) s->push(detail::EventItem{e.event, e.connection}, blocking_);
+    const TrackingState before = pipeline_.state();
+    apply_event(e);
+    if (pipeline_.state() != before) {
+        emit_status(StateChanged{before, pipeline_.state(), PoseReason::none, 0, 0}, e.connection);
+        std::lock_guard lock(counts_mutex_);
+        counts_.state = lifetime_.state = pipeline_.state();
+    }
+}
+
+void SessionCore::apply_event(const SourceEvent& e) {
+    if (std::holds_alternative<SessionEnd>(e.event)) {
+        if (e.connection == connection_) connection_ = 0;  // no more status lines for it
+        return;
+    }
     if (const auto* start = std::get_if<SessionStart>(&e.event)) {
         // A new headset session starts clean: its own camera (or the server's), no region, the
         // server's correction only, nothing pending from the last headset, counts from zero.
@@ -127,38 +160,54 @@ bool SessionCore::process_frame(SourceFrame&& in, bool process, bool catch_up) {
     out.T_camera_model_truth = in.T_camera_model_truth;
     auto frame = std::make_shared<Frame>(std::move(in.frame));
     out.frame = frame;
-    if (process) {
-        check_ticks(*frame, in.connection);
-        const TrackingState before = pipeline_.state();
-        fit_pending_tool_points(*frame);  // before the frame, so it registers on the corrected surface
-        out.camera = pipeline_.camera_ptr();
-        out.T_rig_camera = pipeline_.T_rig_camera();
-        out.result = pipeline_.process(*frame);
-        out.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - in.received).count();
-        const FrameResult& r = *out.result;
-        {
-            std::lock_guard lock(counts_mutex_);
-            for (SessionCounts* c : {&counts_, &lifetime_}) {
-                ++c->frames_processed;
-                c->catch_up_frames += catch_up;
-                c->state = r.state;
-                c->rmse_mm = r.rmse_mm;
-            }
-            if (!catch_up && !r.registered) latency_window_ms_.push_back(out.latency_ms);
-        }
-        if (r.registered && r.pose_valid)
-            emit_status(Registered{r.registration_ms, r.frame_sequence, r.rmse_mm}, in.connection);
-        if (r.state != before) emit_status(StateChanged{before, r.state, r.reason, r.frame_sequence}, in.connection);
-    } else {
-        out.camera = pipeline_.camera_ptr();
-        out.T_rig_camera = pipeline_.T_rig_camera();
+    out.camera = pipeline_.camera_ptr();
+    out.T_rig_camera = pipeline_.T_rig_camera();
+    defer_status_ = true;
+    try {
+        if (process) run_pipeline(out, *frame, in.connection);
+    } catch (...) {
+        // The frame is still recorded (as not processed), and what it said so far goes out.
+        out.result.reset();
+        finish_frame(out, false);
+        throw;
+    }
+    const bool registered = out.result && out.result->registered && out.result->pose_valid;
+    finish_frame(out, process);
+    return registered;
+}
+
+void SessionCore::finish_frame(const SessionFrame& out, bool processed) {
+    if (!processed || !out.result) {
         std::lock_guard lock(counts_mutex_);
         ++counts_.frames_dropped;
         ++lifetime_.frames_dropped;
     }
-    const bool registered = out.result && out.result->registered && out.result->pose_valid;
     for (auto& s : sinks_) s->push(out, blocking_);
-    return registered;
+    defer_status_ = false;
+    std::vector<std::pair<StatusEvent, std::uint64_t>> deferred;
+    deferred.swap(deferred_);
+    for (auto& [event, connection] : deferred) emit_status(std::move(event), connection);
+}
+
+void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint64_t connection) {
+    check_ticks(frame, connection);
+    const TrackingState before = pipeline_.state();
+    fit_pending_tool_points(frame);  // before the frame, so it registers on the corrected surface
+    out.result = pipeline_.process(frame);
+    out.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - out.received).count();
+    const FrameResult& r = *out.result;
+    {
+        std::lock_guard lock(counts_mutex_);
+        for (SessionCounts* c : {&counts_, &lifetime_}) {
+            ++c->frames_processed;
+            c->catch_up_frames += out.catch_up;
+            c->state = r.state;
+            c->rmse_mm = r.rmse_mm;
+        }
+        if (!out.catch_up && !r.registered) latency_window_ms_.push_back(out.latency_ms);
+    }
+    if (r.registered && r.pose_valid) emit_status(Registered{r.registration_ms, r.frame_sequence, r.rmse_mm}, connection);
+    if (r.state != before) emit_status(StateChanged{before, r.state, r.reason, r.frame_sequence, r.host_ticks}, connection);
 }
 
 void SessionCore::check_ticks(const Frame& frame, std::uint64_t connection) {
@@ -198,6 +247,19 @@ void SessionCore::status_tick(bool live) {
 }
 
 void SessionCore::run(FrameSource& source) {
+    // Whatever ends the loop — the source's end or an exception — the sinks are drained and
+    // closed: the recording is closed intact.
+    struct CloseSinks {
+        SessionCore& core;
+        ~CloseSinks() {
+            core.drain_sinks();
+            for (auto& s : core.sinks_) s->close();
+        }
+    } close_sinks{*this};
+    loop(source);
+}
+
+void SessionCore::loop(FrameSource& source) {
     const bool live = source.live();
     blocking_ = !live;
     // After a registration, the frames that queued meanwhile are tracked in order (not just
@@ -219,14 +281,14 @@ void SessionCore::run(FrameSource& source) {
                 c->frames_received += batch.overflowed;
             }
         }
-        const bool batch_catch_up = live && catch_up;
+        bool batch_catch_up = live && catch_up;
         if (live) catch_up = false;
         for (std::size_t i = 0; i < batch.items.size(); ++i) {
             auto& item = batch.items[i];
             const std::uint64_t connection = std::visit([](const auto& x) { return x.connection; }, item);
             try {
                 if (auto* e = std::get_if<SourceEvent>(&item)) {
-                    if (std::holds_alternative<SessionStart>(e->event)) catch_up = false;
+                    if (std::holds_alternative<SessionStart>(e->event)) catch_up = batch_catch_up = false;
                     apply(*e);
                     continue;
                 }
@@ -251,7 +313,6 @@ void SessionCore::run(FrameSource& source) {
         if (batch.ended) break;
     }
     deliver_reported();
-    for (auto& s : sinks_) s->close();
 }
 
 }  // namespace easyreg::session

@@ -4,8 +4,8 @@
 
 namespace easyreg::session::detail {
 
-SinkThread::SinkThread(std::shared_ptr<SessionSink> sink, SinkOptions options)
-    : sink_(std::move(sink)), options_(std::move(options)) {
+SinkThread::SinkThread(std::shared_ptr<SessionSink> sink, SinkOptions options, std::function<void(std::string)> report)
+    : sink_(std::move(sink)), options_(std::move(options)), report_(std::move(report)) {
     options_.max_queued_frames = std::max<std::size_t>(1, options_.max_queued_frames);
     counts_.name = options_.name;
     thread_ = std::thread([this] { loop(); });
@@ -30,6 +30,11 @@ void SinkThread::push(SinkItem item, bool wait_when_full) {
                 queue_.erase(it);
                 --queued_frames_;
                 ++counts_.frames_dropped;
+                if (!told_drop_ && report_) {
+                    told_drop_ = true;
+                    report_(options_.name + " fell behind: it loses its oldest queued frames (counted) so tracking "
+                                            "never waits for it");
+                }
             }
         }
         queued_frames_ += is_frame;
@@ -48,33 +53,60 @@ void SinkThread::loop() {
             item = std::move(queue_.front());
             queue_.pop_front();
             if (std::holds_alternative<SessionFrame>(item)) --queued_frames_;
+            busy_ = true;
         }
         room_.notify_one();
-        try {
-            if (const auto* f = std::get_if<SessionFrame>(&item)) sink_->on_frame(*f);
-            else if (const auto* e = std::get_if<EventItem>(&item)) sink_->on_event(e->event, e->connection);
-            else if (const auto* s = std::get_if<StatusItem>(&item)) sink_->on_status(s->status, s->connection);
+        deliver(item);
+        {
             std::lock_guard lock(mutex_);
-            counts_.frames_delivered += std::holds_alternative<SessionFrame>(item);
-        } catch (...) {
-            // A failing sink must not take tracking or the other sinks with it; it reports
-            // its own failures (a status event) where it can.
-            std::lock_guard lock(mutex_);
-            ++counts_.failures;
+            busy_ = false;
         }
+        idle_.notify_all();
     }
+    guarded([&] { sink_->on_close(); });
+}
+
+void SinkThread::deliver(const SinkItem& item) {
+    const bool ok = guarded([&] {
+        if (const auto* f = std::get_if<SessionFrame>(&item)) sink_->on_frame(*f);
+        else if (const auto* e = std::get_if<EventItem>(&item)) sink_->on_event(e->event, e->connection);
+        else if (const auto* s = std::get_if<StatusItem>(&item)) sink_->on_status(s->status, s->connection);
+    });
+    std::lock_guard lock(mutex_);
+    if (ok) counts_.frames_delivered += std::holds_alternative<SessionFrame>(item);
+}
+
+bool SinkThread::guarded(const std::function<void()>& call) {
+    // A failing sink must not take tracking or the other sinks with it; the user is told once.
+    std::string what;
     try {
-        sink_->on_close();
+        call();
+        return true;
+    } catch (const std::exception& e) {
+        what = e.what();
     } catch (...) {
+        what = "unknown error";
+    }
+    bool tell = false;
+    {
         std::lock_guard lock(mutex_);
         ++counts_.failures;
+        tell = !told_failure_;
+        told_failure_ = true;
     }
+    if (tell && report_) report_(options_.name + " failed: " + what);
+    return false;
+}
+
+void SinkThread::drain() {
+    std::unique_lock lock(mutex_);
+    idle_.wait(lock, [&] { return (queue_.empty() && !busy_) || !thread_.joinable(); });
 }
 
 void SinkThread::close() {
+    std::lock_guard once(close_mutex_);
     {
         std::lock_guard lock(mutex_);
-        if (closing_ && !thread_.joinable()) return;
         closing_ = true;
     }
     ready_.notify_one();

@@ -23,7 +23,10 @@ struct SessionStart {
     std::optional<Pose> T_rig_camera;
 };
 
-using SessionEvent = std::variant<SessionStart, RoiMessage, ToolPointsMessage, CommandMessage>;
+/// The headset session on `connection` ended (it disconnected or was closed).
+struct SessionEnd {};
+
+using SessionEvent = std::variant<SessionStart, RoiMessage, ToolPointsMessage, CommandMessage, SessionEnd>;
 
 [[nodiscard]] const char* command_name(Command command);  ///< "register", "reset", "pause", "resume"
 

@@ -4,6 +4,7 @@
 // recording replays to the served poses. The recording opens at the first frame with the
 // camera in use then, and its metadata carries T_rig_camera. If writing fails, recording
 // stops (a status event says so) and tracking goes on.
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <functional>

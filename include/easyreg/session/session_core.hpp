@@ -51,7 +51,12 @@ public:
 
 private:
     struct SinkRunner;
+    void loop(FrameSource& source);
     void apply(const SourceEvent& event);
+    void apply_event(const SourceEvent& event);
+    void run_pipeline(SessionFrame& out, const Frame& frame, std::uint64_t connection);
+    void finish_frame(const SessionFrame& out, bool processed);
+    void drain_sinks();
     /// Processes (or, `process` false, only passes on as dropped) one frame; true when it
     /// registered.
     bool process_frame(SourceFrame&& frame, bool process, bool catch_up);
@@ -79,6 +84,8 @@ private:
     Clock::time_point last_tick_ = Clock::now();
     std::uint64_t received_at_tick_ = 0, processed_at_tick_ = 0;
 
+    bool defer_status_ = false;
+    std::vector<std::pair<StatusEvent, std::uint64_t>> deferred_;
     std::mutex reported_mutex_;
     std::vector<std::pair<StatusEvent, std::uint64_t>> reported_;
 };

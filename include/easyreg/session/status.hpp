@@ -51,7 +51,8 @@ struct Registered {
 struct StateChanged {
     TrackingState from = TrackingState::searching, to = TrackingState::searching;
     PoseReason reason = PoseReason::none;
-    std::uint64_t frame_sequence = 0;
+    std::uint64_t frame_sequence = 0;  ///< the first frame in the new state (0: an event changed it)
+    std::int64_t host_ticks = 0;       ///< that frame's
 };
 /// Something failed that the user should know about; the session goes on.
 struct SessionError {
