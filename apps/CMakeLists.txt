@@ -17,6 +17,7 @@ add_executable(easyreg
   cmd_eval.cpp
   cmd_serve.cpp
   cmd_replay.cpp
+  cmd_import_hl2ss.cpp
   igtl_options.cpp
 )
 target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset

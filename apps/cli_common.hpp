@@ -50,6 +50,7 @@ void register_calibrate(CLI::App& app);
 void register_serve(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_replay(CLI::App& app);
+void register_import_hl2ss(CLI::App& app);
 void register_bench_global(CLI::App& bench);
 void register_bench_solver(CLI::App& bench);
 void register_bench_icp(CLI::App& bench);

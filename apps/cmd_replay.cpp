@@ -11,6 +11,8 @@
 #include "easyreg/net/log_sink.hpp"
 #include "easyreg/net/session_config.hpp"
 #include "easyreg/session/poses_sink.hpp"
+#include "easyreg/io/hl2ss_files.hpp"
+#include "easyreg/session/hl2ss_recording_source.hpp"
 #include "easyreg/session/recording_source.hpp"
 #include "easyreg/session/report.hpp"
 #include "easyreg/session/session_core.hpp"
@@ -19,7 +21,7 @@ namespace easyreg::cli {
 namespace {
 
 struct ReplayArgs {
-    std::string recording, model, json, poses, correction, config;
+    std::string recording, model, json, poses, correction, config, hl2ss_calibration;
     std::vector<double> roi;
     bool realtime = false, all_frames = false;
     IgtlArgs igtl;
@@ -30,10 +32,27 @@ int run_replay(const ReplayArgs& a) {
     if (!a.config.empty()) net::apply_config_file(a.config, config);
     if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
     // Reviewing a recording in Slicer is watching it: paced by its own timestamps.
-    session::RecordingSource source(a.recording, {a.realtime || a.igtl.enabled(), a.all_frames});
+    const bool paced = a.realtime || a.igtl.enabled();
+    std::unique_ptr<session::FrameSource> source;
+    std::shared_ptr<const CameraModel> camera;
+    std::optional<Pose> T_rig_camera;
+    session::RecordingSource* ereg = nullptr;
+    if (hl2ss::looks_like_hl2ss_recording(a.recording)) {
+        if (a.hl2ss_calibration.empty())
+            throw UsageError(a.recording + " is an hl2ss recording: name the device's calibration folder with --hl2ss-calibration");
+        auto h = std::make_unique<session::Hl2ssRecordingSource>(a.recording, a.hl2ss_calibration, paced);
+        camera = h->calibration().camera;
+        source = std::move(h);
+    } else {
+        auto r = std::make_unique<session::RecordingSource>(a.recording, session::RecordingSourceOptions{paced, a.all_frames});
+        camera = r->camera();
+        T_rig_camera = r->T_rig_camera();
+        ereg = r.get();
+        source = std::move(r);
+    }
     const PointCloud model = load_model_cloud(a.model);
-    TrackingPipeline pipeline(model, source.camera(), config.pipeline);
-    if (source.T_rig_camera()) pipeline.set_T_rig_camera(*source.T_rig_camera());
+    TrackingPipeline pipeline(model, camera, config.pipeline);
+    if (T_rig_camera) pipeline.set_T_rig_camera(*T_rig_camera);
     if (!a.correction.empty()) pipeline.set_correction(load_depth_correction(a.correction));
     if (!a.roi.empty()) pipeline.set_region(SphereRegion{Vec3(a.roi[0], a.roi[1], a.roi[2]), a.roi[3]}, RegionFrame::camera);
 
@@ -45,16 +64,16 @@ int run_replay(const ReplayArgs& a) {
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
 
     const auto t0 = std::chrono::steady_clock::now();
-    core.run(source);
+    core.run(*source);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    if (source.damage().any()) spdlog::warn("{}: {}", a.recording, source.damage().describe());
+    if (ereg && ereg->damage().any()) spdlog::warn("{}: {}", a.recording, ereg->damage().describe());
     for (const auto& c : core.sink_counts())
         if (c.failures > 0) throw OutputError("replay: the " + c.name + " output failed (" + std::to_string(c.failures) +
                                               " times; the first is in the log above)");
     const auto& c = pipeline.counters();
     std::cout << "replayed " << core.lifetime_counts().frames_processed << " frames in " << wall_s << " s ("
-              << source.dropped_at_source() << " the server had dropped, skipped): tracked " << c.tracked
+              << (ereg ? ereg->dropped_at_source() : 0) << " the server had dropped, skipped): tracked " << c.tracked
               << ", registrations " << c.registrations << " (" << c.registrations_failed << " failed), recoveries "
               << c.recoveries << "\n";
     if (!a.json.empty() || report->has_truth()) {
@@ -84,6 +103,9 @@ void register_replay(CLI::App& app) {
     cmd->add_option("--config", args->config, "JSON overriding pipeline settings (docs/cli.md)")->check(CLI::ExistingFile);
     cmd->add_flag("--realtime", args->realtime, "pace frames by their host timestamps instead of as fast as possible");
     cmd->add_flag("--all-frames", args->all_frames, "also process the frames the server dropped");
+    cmd->add_option("--hl2ss-calibration", args->hl2ss_calibration,
+                    "for an hl2ss recording (rm_depth_ahat.bin): the device's hl2ss calibration folder")
+        ->check(CLI::ExistingDirectory);
     add_igtl_options(*cmd, args->igtl);
     cmd->callback([args] { run_guarded("replay", [&] { return run_replay(*args); }); });
 }

@@ -107,9 +107,8 @@ int run_simulate(const SimulateArgs& a) {
                            {"T_rig_camera", pose_to_json(scenario.T_rig_camera)},
                            {"scenario", nlohmann::json::parse(scenario_text)}};
     // Write to a temporary name and rename at the end: a failed run leaves no half recording.
-    const std::filesystem::path tmp = a.output + ".partial";
     sim::Simulator simulator(mesh, *camera, scenario);
-    try {
+    write_via_temporary(a.output, [&](const std::filesystem::path& tmp) {
         RecordingWriter writer(tmp, *camera, meta.dump());
         const bool tty = isatty(STDERR_FILENO);
         for (int k = 0; k < scenario.frames; ++k) {
@@ -119,12 +118,7 @@ int run_simulate(const SimulateArgs& a) {
         }
         if (tty) std::cerr << "\n";
         writer.close();
-        std::filesystem::rename(tmp, a.output);
-    } catch (...) {
-        std::error_code ec;
-        std::filesystem::remove(tmp, ec);
-        throw;
-    }
+    });
     std::cout << "wrote " << a.output << ": " << scenario.frames << " frames at " << scenario.fps
               << " Hz (" << scenario.frames / scenario.fps << " s), seed " << scenario.seed
               << ", ground truth T_camera_model in every frame\n";

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
     register_serve(app);
     register_eval(app);
     register_replay(app);
+    register_import_hl2ss(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

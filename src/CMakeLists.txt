@@ -26,6 +26,7 @@ add_library(easyreg_io STATIC
   io/crc32.cpp
   io/depth_correction_io.cpp
   io/file_util.cpp
+  io/hl2ss_files.cpp
   io/anatomy_io.cpp
   io/image_io.cpp
   io/json_codec.cpp
@@ -114,6 +115,7 @@ target_compile_options(easyreg_protocol PRIVATE ${EASYREG_WARNINGS})
 # and sinks that need no network (recordings, poses JSONL, the session report). No logging.
 add_library(easyreg_session STATIC
   session/events_file.cpp
+  session/hl2ss_recording_source.cpp
   session/poses_sink.cpp
   session/recording_sink.cpp
   session/recording_source.cpp

@@ -380,6 +380,18 @@ TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
     r = run("serve --model " + q(dir / "cloud.ply") + " --port 0 --max-seconds 1");
     EXPECT_EQ(r.code, 3) << r.out;  // a cloud without normals is not a model
     EXPECT_NE(r.out.find("prepare"), std::string::npos) << r.out;
+    // hl2ss recordings: imported with the device's calibration folder; refused by name otherwise.
+    const auto hl2ss = std::filesystem::path(EASYREG_SHARED_DATA_DIR).parent_path() / "peer-data" / "hl2ss" / "spine_moving";
+    r = run("import-hl2ss " + q(hl2ss / "rm_depth_ahat.bin") + " --calibration " + q(hl2ss / "calibration") + " -o " +
+            q(dir / "imported.ereg"));
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("imported 30 frames (0 without a rig pose)"), std::string::npos) << r.out;
+    r = run("replay " + q(hl2ss / "rm_depth_ahat.bin") + " --model " + q(mesh));
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("--hl2ss-calibration"), std::string::npos) << r.out;
+    r = run("import-hl2ss " + q(dir / "skin.ereg") + " --calibration " + q(hl2ss / "calibration") + " -o " + q(dir / "x.ereg"));
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("not an hl2ss recording"), std::string::npos) << r.out;
     // OpenIGTLink beyond loopback runs, with a warning that it has no authentication; a port
     // another program holds is an error naming the address.
     r = run("serve --model " + q(mesh) + " --port 0 --max-seconds 1 --igtl-port 0 --igtl-bind 0.0.0.0");

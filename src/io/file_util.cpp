@@ -59,4 +59,16 @@ std::string lower_extension(const std::filesystem::path& path) {
     return ext;
 }
 
+void write_via_temporary(const std::filesystem::path& path, const std::function<void(const std::filesystem::path&)>& write) {
+    const std::filesystem::path tmp = path.string() + ".partial";
+    try {
+        write(tmp);
+        std::filesystem::rename(tmp, path);
+    } catch (...) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        throw;
+    }
+}
+
 }  // namespace easyreg

@@ -17,6 +17,10 @@ namespace easyreg {
 void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write);
 
+/// Runs `write(temporary_path)` and renames the file onto `path` only when it returned: a
+/// failed run leaves no half-written file (and removes its temporary).
+void write_via_temporary(const std::filesystem::path& path, const std::function<void(const std::filesystem::path&)>& write);
+
 [[nodiscard]] std::string lower_extension(const std::filesystem::path& path);
 
 }  // namespace easyreg
