@@ -8,7 +8,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <mutex>
 #include <thread>
+#include <unistd.h>
 #include <iomanip>
 #include <map>
 #include <iostream>
@@ -21,7 +23,10 @@
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/igtl/igtl_sink.hpp"
 #include "easyreg/net/server.hpp"
+#include "easyreg/net/hl2ss_source.hpp"
 #include "easyreg/net/socket.hpp"
+#include "easyreg/core/ticks.hpp"
+#include "easyreg/sim/hl2ss_emulator.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/scenario.hpp"
 
@@ -31,8 +36,84 @@ namespace {
 struct BenchSessionArgs {
     std::string model, scenario, json;
     int runs = 3, frames = -1;
-    bool igtl_stress = false;
+    bool igtl_stress = false, hl2ss = false;
+    int hl2ss_divisor = 1;
 };
+
+/// Scores what the session core made of an hl2ss stream: frames are matched to the scenario's
+/// ground truth by their host ticks (the emulator stamps frame k with its own).
+struct Hl2ssScore : session::SessionSink {
+    explicit Hl2ssScore(const sim::Scenario& s) : sc(s) {}
+    void on_frame(const session::SessionFrame& f) override {
+        if (!f.result) return;
+        std::lock_guard lock(mutex);
+        session::FrameOutcome o;
+        const FrameResult& r = *f.result;
+        const double t = ticks_to_seconds(r.host_ticks - sc.start_ticks);
+        o.sequence = static_cast<std::uint64_t>(std::llround(t * sc.fps));
+        o.t_s = t;
+        o.T_camera_model_truth = sc.T_world_camera(t).inverse() * sc.T_world_model(t);
+        o.answered = true;
+        o.state = r.state;
+        o.reason = r.reason;
+        o.pose_valid = r.pose_valid;
+        o.registered = r.registered;
+        o.catch_up = f.catch_up;
+        o.T_camera_model = r.T_camera_model;
+        o.server_latency_ms = f.latency_ms;
+        if (!first) first = f.received;  // the first frame the source had
+        o.answered_s = std::chrono::duration<double>(session::Clock::now() - *first).count();
+        outcomes.push_back(o);
+    }
+    void on_status(const session::StatusEvent& s, std::uint64_t) override {
+        std::lock_guard lock(mutex);
+        if (const auto* r = std::get_if<session::Registered>(&s); r && !registration_ms) registration_ms = r->registration_ms;
+    }
+    const sim::Scenario& sc;
+    std::mutex mutex;
+    std::vector<session::FrameOutcome> outcomes;
+    std::optional<double> registration_ms;
+    std::optional<session::Clock::time_point> first;
+};
+
+/// One session through `serve --hl2ss`'s path: the emulator of hl2ss's AHAT server, the live
+/// hl2ss source, the session core.
+session::SessionReport hl2ss_run(const sim::Simulator& simulator, const CameraModel& camera, const PointCloud& model,
+                                 const std::filesystem::path& calibration, int divisor) {
+    // The pipeline first, as serve builds it before connecting: frames that arrive while the
+    // model's structures are built would all queue, and only the newest would be processed.
+    std::shared_ptr<const CameraModel> table(&camera, [](const CameraModel*) {});
+    TrackingPipeline pipeline(model, table);
+    session::SessionCore core(pipeline);
+    auto score = std::make_shared<Hl2ssScore>(simulator.scenario());
+    core.add_sink(score, {"score", 1000});
+    sim::Hl2ssEmulatorOptions eo;
+    eo.port = 0;
+    sim::Hl2ssEmulator emulator(simulator, camera, eo);
+    emulator.start_in_background();
+    net::Hl2ssParams p;
+    p.host = "127.0.0.1";
+    p.port = emulator.port();
+    p.divisor = divisor;
+    p.calibration_dir = calibration;
+    net::Hl2ssSource source(p, [](int, const std::string&) {});
+    source.start();
+    std::thread processing([&] { core.run(source); });
+    const auto expected = static_cast<std::uint64_t>((simulator.scenario().frames + divisor - 1) / divisor);
+    for (int i = 0; i < 6000 && source.counts().packets < expected; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    source.stop();
+    processing.join();
+    emulator.stop();
+    std::vector<session::FrameOutcome> all(static_cast<std::size_t>(expected));
+    for (std::size_t i = 0; i < all.size(); ++i) all[i].sequence = i * static_cast<std::size_t>(divisor);
+    for (const auto& o : score->outcomes)
+        if (o.sequence / static_cast<std::uint64_t>(divisor) < all.size()) all[o.sequence / static_cast<std::uint64_t>(divisor)] = o;
+    session::ReportContext ctx;
+    ctx.model_centre = bounding_box(model.points).center();
+    ctx.registration_ms = score->registration_ms;
+    return session::score_session(all, ctx);
+}
 
 /// `--igtl-stress`: the OpenIGTLink sink with the clients that should not matter to tracking —
 /// one that reads everything, one that never reads, one that leaves mid-message, and 20 that
@@ -113,6 +194,26 @@ int run_bench_session(const BenchSessionArgs& a) {
     if (a.frames > 0) sc.frames = a.frames;
     const sim::Simulator simulator(mesh, *camera, sc);
 
+    if (a.hl2ss) {
+        spdlog::set_level(spdlog::level::warn);
+        const auto calibration = std::filesystem::temp_directory_path() / ("easyreg-bench-hl2ss-" + std::to_string(::getpid()));
+        std::map<std::string, std::vector<double>> across;
+        for (int run = 0; run < a.runs; ++run) {
+            const auto report = hl2ss_run(simulator, *camera, model, calibration, a.hl2ss_divisor);
+            std::cout << "run " << run + 1 << ":";
+            for (const auto& [name, v] : key_figures(report)) {
+                across[name].push_back(v);
+                std::cout << " " << name << "=" << std::setprecision(4) << v;
+            }
+            std::cout << "\n";
+        }
+        std::error_code ec;
+        std::filesystem::remove_all(calibration, ec);
+        std::cout << "median over " << a.runs << " runs (serve --hl2ss path, divisor " << a.hl2ss_divisor << "):\n";
+        for (const auto& [name, v] : across)
+            std::cout << "  " << std::left << std::setw(24) << name << std::setprecision(4) << median(v) << "\n";
+        return kOk;
+    }
     TrackingPipeline pipeline(model, camera);
     session::SessionCore core(pipeline);
     net::ServerConfig config;
@@ -177,6 +278,9 @@ void register_bench_session(CLI::App& bench) {
     cmd->add_option("--runs", args->runs, "sessions to play")->capture_default_str()->check(CLI::Range(1, 100));
     cmd->add_option("--frames", args->frames, "frames per session (overrides the scenario)")->check(CLI::Range(1, 1000000));
     cmd->add_option("--json", args->json, "write every run's report and the medians");
+    cmd->add_flag("--hl2ss", args->hl2ss, "the serve --hl2ss path instead: an emulated hl2ss AHAT server, the live hl2ss "
+                                          "source (no region, no tool points: hl2ss carries none)");
+    cmd->add_option("--hl2ss-divisor", args->hl2ss_divisor, "with --hl2ss: every N-th frame")->check(CLI::Range(1, 255));
     cmd->add_flag("--igtl-stress", args->igtl_stress, "also serve OpenIGTLink to a reading client, one that never reads, "
                                                       "one that leaves mid-message and 20 more at once");
     cmd->callback([args] { run_guarded("bench session", [&] { return run_bench_session(*args); }); });

@@ -11,6 +11,7 @@
 #include "cli_common.hpp"
 #include "igtl_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/net/hl2ss_source.hpp"
 #include "easyreg/net/log_sink.hpp"
 #include "easyreg/net/server.hpp"
 #include "easyreg/net/session_config.hpp"
@@ -30,7 +31,53 @@ struct ServeArgs {
     int port = 9100;
     double max_seconds = 0.0;
     IgtlArgs igtl;
+    std::string hl2ss, hl2ss_calibration;
+    int hl2ss_port = 3804, hl2ss_divisor = 1;
 };
+
+bool wait_for_stop(double max_seconds) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!g_stop) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (max_seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > max_seconds)
+            return false;
+    }
+    return true;
+}
+
+/// `serve --hl2ss HOST`: the headset's stock hl2ss app as the source (docs/hl2ss.md).
+int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::RecordingSink* recorder) {
+    net::Hl2ssParams p;
+    p.host = a.hl2ss;
+    p.port = a.hl2ss_port;
+    p.divisor = a.hl2ss_divisor;
+    p.calibration_dir = a.hl2ss_calibration;
+    net::Hl2ssSource source(p, [](int level, const std::string& text) {
+        if (level > 0) spdlog::warn("{}", text);
+        else spdlog::info("{}", text);
+    });
+    try {
+        source.start();
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    std::thread processing([&] { core.run(source); });
+    spdlog::info("taking AHAT frames from hl2ss at {}:{}{}", a.hl2ss, a.hl2ss_port,
+                 a.record.empty() ? "" : ", recording to " + a.record);
+    wait_for_stop(a.max_seconds);
+    spdlog::info("shutting down");
+    source.stop();
+    processing.join();
+    const auto c = source.counts();
+    const auto k = core.lifetime_counts();
+    spdlog::info("hl2ss: {} connections, {} reconnects, {} packets ({} without a rig pose); processed {}, dropped {} "
+                 "(+{} overflowed)", c.connections, c.reconnects, c.packets, c.without_pose, k.frames_processed,
+                 k.frames_dropped, k.frames_overflowed);
+    if (recorder) spdlog::info("recording {} closed: {} frames", a.record, recorder->frames_recorded());
+    return kOk;
+}
 
 int run_serve(const ServeArgs& a) {
     net::SessionConfig config;
@@ -57,6 +104,7 @@ int run_serve(const ServeArgs& a) {
     }
 
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
+    if (!a.hl2ss.empty()) return run_hl2ss(a, core, recorder.get());
 
     net::ServerConfig& sc = config.server;
     sc.bind = a.bind;
@@ -118,6 +166,15 @@ void register_serve(CLI::App& app) {
     cmd->add_option("--max-seconds", args->max_seconds, "stop after this long (0: until SIGINT/SIGTERM)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     add_igtl_options(*cmd, args->igtl);
+    cmd->add_option("--hl2ss", args->hl2ss, "take AHAT frames from the stock hl2ss app on the headset at this address, "
+                                           "instead of listening for our protocol (docs/hl2ss.md)");
+    cmd->add_option("--hl2ss-port", args->hl2ss_port, "hl2ss's RM Depth AHAT port")->capture_default_str()
+        ->check(CLI::Range(1, 65535));
+    cmd->add_option("--hl2ss-divisor", args->hl2ss_divisor, "every N-th sensor frame (45/N fps; bandwidth in docs/hl2ss.md)")
+        ->capture_default_str()->check(CLI::Range(1, 255));
+    cmd->add_option("--hl2ss-calibration", args->hl2ss_calibration, "the device's calibration folder in hl2ss's layout: "
+                                                                    "read if there, else fetched once and written there "
+                                                                    "(default hl2ss-calibration-HOST)");
     cmd->callback([args] { run_guarded("serve", [&] { return run_serve(*args); }); });
 }
 

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "cli_common.hpp"
 #include "easyreg/io/file_util.hpp"
@@ -13,6 +14,7 @@
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/io/recording.hpp"
+#include "easyreg/sim/hl2ss_emulator.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/simulator.hpp"
 
@@ -32,7 +34,26 @@ struct SimulateArgs {
     int repeat = 1;
     int tool_points = 100;
     bool no_roi = false, no_tool_points = false, no_camera = false;
+    int serve_hl2ss = -1;  ///< --serve-hl2ss PORT: act as the headset's hl2ss app
+    double max_seconds = 0.0;
 };
+
+int run_serve_hl2ss(const SimulateArgs& a, const TriangleMesh& mesh, const CameraModel& camera, const sim::Scenario& sc) {
+    const sim::Simulator simulator(mesh, camera, sc);
+    sim::Hl2ssEmulatorOptions o;
+    o.port = a.serve_hl2ss;
+    o.repeat = a.repeat;
+    sim::Hl2ssEmulator emulator(simulator, camera, o);
+    spdlog::info("hl2ss emulator: RM Depth AHAT on 127.0.0.1:{} ({} frames at {} Hz, lossless profile only)", emulator.port(),
+                 sc.frames, sc.fps);
+    emulator.start_in_background();
+    const auto t0 = std::chrono::steady_clock::now();
+    while (a.max_seconds <= 0 || std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < a.max_seconds)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    emulator.stop();
+    std::cout << "served " << emulator.streams_served() << " AHAT streams\n";
+    return kOk;
+}
 
 int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::shared_ptr<const CameraModel> camera,
                          const sim::Scenario& scenario) {
@@ -95,6 +116,7 @@ int run_simulate(const SimulateArgs& a) {
     }
     if (a.frames > 0) scenario.frames = a.frames;
     if (a.seed >= 0) scenario.seed = static_cast<std::uint64_t>(a.seed);
+    if (a.serve_hl2ss >= 0) return run_serve_hl2ss(a, mesh, *camera, scenario);
     if (!a.connect.empty()) return run_simulate_connect(a, mesh, std::move(camera), scenario);
     if (a.output.empty()) throw UsageError("give -o REC.ereg to record, or --connect HOST:PORT to play a server");
 
@@ -148,6 +170,11 @@ void register_simulate(CLI::App& app) {
     cmd->add_flag("--no-roi", args->no_roi, "with --connect: do not send a region of interest");
     cmd->add_flag("--no-tool-points", args->no_tool_points, "with --connect: do not send tool points (no depth correction)");
     cmd->add_flag("--no-camera", args->no_camera, "with --connect: do not send the camera table in HELLO");
+    cmd->add_option("--serve-hl2ss", args->serve_hl2ss, "PORT: serve the session as the headset's hl2ss app would (RM Depth "
+                                                       "AHAT, lossless; 0: any free port), for serve --hl2ss without a device")
+        ->check(CLI::Range(0, 65535));
+    cmd->add_option("--max-seconds", args->max_seconds, "with --serve-hl2ss: stop after this long (0: until killed)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--camera", args->camera, "camera model (.npy unit-ray table, .json, .ecam); "
                     "default: the bundled real AHAT table")->check(CLI::ExistingFile);
     cmd->add_option("--units", args->units, "length unit of the mesh")->capture_default_str()

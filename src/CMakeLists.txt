@@ -131,6 +131,8 @@ target_compile_options(easyreg_session PRIVATE ${EASYREG_WARNINGS})
 add_library(easyreg_net STATIC
   net/client.cpp
   net/headset_sink.cpp
+  net/hl2ss_source.cpp
+  net/hl2ss_wire.cpp
   net/log_sink.cpp
   net/server.cpp
   net/session_config.cpp
@@ -144,7 +146,7 @@ target_link_libraries(easyreg_igtl PUBLIC easyreg_session PRIVATE easyreg_net ea
 target_compile_options(easyreg_igtl PRIVATE ${EASYREG_WARNINGS})
 
 # Test and demo harness (never in the server): a simulated HoloLens 2 over a real socket.
-add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_source.cpp)
+add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_source.cpp sim/hl2ss_emulator.cpp)
 target_link_libraries(easyreg_sim_headset PUBLIC easyreg_sim easyreg_net easyreg_session)
 target_compile_options(easyreg_sim_headset PRIVATE ${EASYREG_WARNINGS})
 

@@ -9,6 +9,7 @@ add_executable(easyreg_tests
   test_igtl.cpp
   test_global_registration.cpp
   test_hl2ss.cpp
+  test_hl2ss_live.cpp
   test_icp.cpp
   test_depth_correction.cpp
   test_mesh_io.cpp

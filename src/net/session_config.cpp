@@ -27,6 +27,7 @@ void read_pipeline(StrictObject p, PipelineParams& c) {
     p.optional("lost_after_failures", c.lost_after_failures);
     p.optional("max_registration_rmse_mm", c.max_registration_rmse_mm);
     p.optional("velocity_smoothing", c.velocity_smoothing);
+    p.optional("predict_after_s", c.predict_after_s);
     p.finish();
 }
 

@@ -119,9 +119,19 @@ std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const 
     // between them is taken out, so only the anatomy's motion is left for ICP.
     if (last_success_) {
         const auto T_wc_now = T_world_camera(frame);
-        if (last_success_->T_world_camera && T_wc_now)
-            return T_wc_now->inverse() * *last_success_->T_world_camera * last_success_->T_camera_model;
-        return last_success_->T_camera_model;
+        const bool world = last_success_->T_world_camera && T_wc_now;
+        Pose T_ref_model = world ? *last_success_->T_world_camera * last_success_->T_camera_model : last_success_->T_camera_model;
+        // Frames far apart (a headset streaming at 5 fps): the anatomy moved further than ICP's
+        // pairing reach (at 100 mm/s, 20 mm between frames), and tracking from the last pose
+        // lagged onto wrong poses that passed the gate. There, start from the last velocity.
+        const double dt = ticks_to_seconds(frame.host_ticks - last_success_->host_ticks);
+        if (velocity_ && velocity_->in_world == world && dt > params_.predict_after_s && dt < 0.5) {
+            const Vec3 w_rad = velocity_->angular_deg_s * dt * M_PI / 180.0;
+            if (w_rad.norm() > 1e-12)
+                T_ref_model.linear() = Eigen::AngleAxisd(w_rad.norm(), w_rad.normalized()).toRotationMatrix() * T_ref_model.linear();
+            T_ref_model.translation() += velocity_->linear_mm_s * dt;
+        }
+        return world ? Pose(T_wc_now->inverse() * T_ref_model) : T_ref_model;
     }
     return registration_pose_;
 }

@@ -57,6 +57,10 @@ struct PipelineParams {
     GlobalRegistrationParams global = deterministic_global_params();
     double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
     double velocity_smoothing = 0.5;        ///< weight of the newest finite difference
+    /// Frames further apart than this start tracking from the constant-velocity prediction;
+    /// closer ones (a 45 Hz stream) from the last pose, the paper's rule, where prediction
+    /// doubled errors along weakly constrained directions (docs/tracking.md).
+    double predict_after_s = 0.05;
     DepthCorrectionParams correction;       ///< fitting TOOL_POINTS against a frame
     /// The fitted correction's region: the sphere around the tool points grown by this much.
     double correction_region_margin_mm = 20.0;
