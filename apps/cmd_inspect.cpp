@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_common.hpp"
+#include "easyreg/io/hl2ss_files.hpp"
 #include "easyreg/io/recording_summary.hpp"
 
 namespace easyreg::cli {
@@ -11,6 +12,7 @@ namespace {
 struct InspectArgs {
     std::string recording;
     bool json = false;
+    std::string hl2ss_calibration;
 };
 
 nlohmann::json to_json(const RecordingSummary& s) {
@@ -37,7 +39,11 @@ nlohmann::json to_json(const RecordingSummary& s) {
 }
 
 int run_inspect(const InspectArgs& a) {
-    const RecordingSummary s = summarize_recording(a.recording);
+    if (hl2ss::looks_like_hl2ss_recording(a.recording) && a.hl2ss_calibration.empty())
+        throw UsageError(a.recording + " is an hl2ss recording: name the device's calibration folder with --hl2ss-calibration");
+    const RecordingSummary s = hl2ss::looks_like_hl2ss_recording(a.recording)
+                                   ? summarize_hl2ss_recording(a.recording, a.hl2ss_calibration)
+                                   : summarize_recording(a.recording);
     if (a.json) {
         std::cout << to_json(s).dump(2) << "\n";
         return kOk;
@@ -62,8 +68,12 @@ void register_inspect(CLI::App& app) {
     auto args = std::make_shared<InspectArgs>();
     auto* cmd = app.add_subcommand("inspect", "Summarise an .ereg recording (frames, rate, valid "
                                               "pixels, depth range, ground truth, damage)");
-    cmd->add_option("recording", args->recording, "recording .ereg")->required()->check(CLI::ExistingFile);
+    cmd->add_option("recording", args->recording, "recording .ereg, or hl2ss's rm_depth_ahat.bin")->required()
+        ->check(CLI::ExistingFile);
     cmd->add_flag("--json", args->json, "print one JSON object (keys: docs/recording.md)");
+    cmd->add_option("--hl2ss-calibration", args->hl2ss_calibration,
+                    "for an hl2ss recording (rm_depth_ahat.bin): the device's hl2ss calibration folder")
+        ->check(CLI::ExistingDirectory);
     cmd->callback([args] { run_guarded("inspect", [&] { return run_inspect(*args); }); });
 }
 

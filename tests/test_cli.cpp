@@ -386,6 +386,14 @@ TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
             q(dir / "imported.ereg"));
     EXPECT_EQ(r.code, 0) << r.out;
     EXPECT_NE(r.out.find("imported 30 frames (0 without a rig pose)"), std::string::npos) << r.out;
+    r = run("inspect " + q(hl2ss / "rm_depth_ahat.bin") + " --hl2ss-calibration " + q(hl2ss / "calibration"));
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("frames        30 over"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("head pose     30 of 30"), std::string::npos) << r.out;
+    r = run("export " + q(hl2ss / "rm_depth_ahat.bin") + " --hl2ss-calibration " + q(hl2ss / "calibration") +
+            " --frame 29 --stride 4 -o " + q(dir / "hl2ss29.ply"));
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(std::filesystem::exists(dir / "hl2ss29.ply"));
     r = run("replay " + q(hl2ss / "rm_depth_ahat.bin") + " --model " + q(mesh));
     EXPECT_EQ(r.code, 2) << r.out;
     EXPECT_NE(r.out.find("--hl2ss-calibration"), std::string::npos) << r.out;

@@ -27,5 +27,8 @@ struct RecordingSummary {
 
 /// Reads the whole recording once. Throws InputError when the header is unreadable.
 [[nodiscard]] RecordingSummary summarize_recording(const std::filesystem::path& path);
+/// The same for hl2ss's recorder file, with the device's calibration folder as its camera.
+[[nodiscard]] RecordingSummary summarize_hl2ss_recording(const std::filesystem::path& path,
+                                                         const std::filesystem::path& calibration_dir);
 
 }  // namespace easyreg
