@@ -47,20 +47,11 @@ struct Hl2ssScore : session::SessionSink {
     void on_frame(const session::SessionFrame& f) override {
         if (!f.result) return;
         std::lock_guard lock(mutex);
-        session::FrameOutcome o;
-        const FrameResult& r = *f.result;
-        const double t = ticks_to_seconds(r.host_ticks - sc.start_ticks);
+        session::FrameOutcome o = session::outcome_of(f);
+        const double t = ticks_to_seconds(f.result->host_ticks - sc.start_ticks);
         o.sequence = static_cast<std::uint64_t>(std::llround(t * sc.fps));
         o.t_s = t;
         o.T_camera_model_truth = sc.T_world_camera(t).inverse() * sc.T_world_model(t);
-        o.answered = true;
-        o.state = r.state;
-        o.reason = r.reason;
-        o.pose_valid = r.pose_valid;
-        o.registered = r.registered;
-        o.catch_up = f.catch_up;
-        o.T_camera_model = r.T_camera_model;
-        o.server_latency_ms = f.latency_ms;
         if (!first) first = f.received;  // the first frame the source had
         o.answered_s = std::chrono::duration<double>(session::Clock::now() - *first).count();
         outcomes.push_back(o);
@@ -80,31 +71,13 @@ struct Hl2ssScore : session::SessionSink {
 /// hl2ss source, the session core.
 session::SessionReport hl2ss_run(const sim::Simulator& simulator, const CameraModel& camera, const PointCloud& model,
                                  const std::filesystem::path& calibration, int divisor) {
-    // The pipeline first, as serve builds it before connecting: frames that arrive while the
-    // model's structures are built would all queue, and only the newest would be processed.
     std::shared_ptr<const CameraModel> table(&camera, [](const CameraModel*) {});
     TrackingPipeline pipeline(model, table);
     session::SessionCore core(pipeline);
     auto score = std::make_shared<Hl2ssScore>(simulator.scenario());
     core.add_sink(score, {"score", 1000});
-    sim::Hl2ssEmulatorOptions eo;
-    eo.port = 0;
-    sim::Hl2ssEmulator emulator(simulator, camera, eo);
-    emulator.start_in_background();
-    net::Hl2ssParams p;
-    p.host = "127.0.0.1";
-    p.port = emulator.port();
-    p.divisor = divisor;
-    p.calibration_dir = calibration;
-    net::Hl2ssSource source(p, [](int, const std::string&) {});
-    source.start();
-    std::thread processing([&] { core.run(source); });
+    (void)sim::play_through_hl2ss(simulator, camera, core, divisor, calibration);
     const auto expected = static_cast<std::uint64_t>((simulator.scenario().frames + divisor - 1) / divisor);
-    for (int i = 0; i < 6000 && source.counts().packets < expected; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    source.stop();
-    processing.join();
-    emulator.stop();
     std::vector<session::FrameOutcome> all(static_cast<std::size_t>(expected));
     for (std::size_t i = 0; i < all.size(); ++i) all[i].sequence = i * static_cast<std::size_t>(divisor);
     for (const auto& o : score->outcomes)

@@ -152,7 +152,7 @@ target_compile_options(easyreg_sim_headset PRIVATE ${EASYREG_WARNINGS})
 
 # libFuzzer target for the message decoder, where clang is the compiler:
 #   CC=clang CXX=clang++ cmake -DEASYREG_FUZZ=ON ...; build/src/fuzz_protocol -max_total_time=60
-option(EASYREG_FUZZ "Build the libFuzzer target for the protocol decoder (clang only)" OFF)
+option(EASYREG_FUZZ "Build the libFuzzer targets for the protocol decoder and the file parsers (clang only)" OFF)
 if(EASYREG_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "EASYREG_FUZZ needs clang (libFuzzer)")
@@ -165,6 +165,11 @@ if(EASYREG_FUZZ)
   target_link_libraries(fuzz_protocol PRIVATE easyreg_protocol)
   target_compile_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
+  # The file parsers beside the protocol: hl2ss recorder files and the JSON codec.
+  add_executable(fuzz_files io/fuzz_files.cpp)
+  target_link_libraries(fuzz_files PRIVATE easyreg_io)
+  target_compile_options(fuzz_files PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_files PRIVATE -fsanitize=fuzzer,address,undefined)
 endif()
 
 # The declared link graph, for scripts/check-link-deps.py (a ctest test): every library must

@@ -83,29 +83,11 @@ struct Collect : session::SessionSink {
 /// Streams `sc` through the emulator into the session core; returns every processed result.
 std::vector<FrameResult> stream(const sim::Scenario& sc, int divisor, const std::filesystem::path& cache, Log& log) {
     const sim::Simulator simulator(data().mesh, *data().camera, sc);
-    // The pipeline first, as serve builds it before connecting.
     TrackingPipeline pipeline(data().model, data().camera);
     session::SessionCore core(pipeline);
     auto collect = std::make_shared<Collect>();
     core.add_sink(collect, {"collect", 1000});
-    sim::Hl2ssEmulatorOptions eo;
-    eo.port = 0;
-    sim::Hl2ssEmulator emulator(simulator, *data().camera, eo);
-    emulator.start_in_background();
-    net::Hl2ssParams p;
-    p.host = "127.0.0.1";
-    p.port = emulator.port();
-    p.divisor = divisor;
-    p.calibration_dir = cache;
-    net::Hl2ssSource source(p, log.fn());
-    source.start();
-    std::thread processing([&] { core.run(source); });
-    const std::size_t expected = static_cast<std::size_t>((sc.frames + divisor - 1) / divisor);
-    for (int i = 0; i < 400 && source.counts().packets < expected; ++i) std::this_thread::sleep_for(25ms);
-    std::this_thread::sleep_for(300ms);
-    source.stop();
-    processing.join();
-    emulator.stop();
+    (void)sim::play_through_hl2ss(simulator, *data().camera, core, divisor, cache, log.fn());
     return collect->results;
 }
 
@@ -143,6 +125,8 @@ TEST(Hl2ssLive, FetchesTheCalibrationOnceCachesItInHl2ssLayoutAndTracks) {
     ASSERT_FALSE(results.empty());
     EXPECT_TRUE(results.front().pose_valid && results.front().registered) << "registers on the first frame";
     ASSERT_TRUE(results.back().T_world_model.has_value()) << "rig poses arrive";
+    for (std::size_t i = 1; i < results.size(); ++i)
+        EXPECT_GT(results[i].frame_sequence, results[i - 1].frame_sequence) << "frames are numbered";
     expect_tracked_onto_the_truth(results, sc, 120);
     // A second start takes the cache and asks the headset for nothing.
     Log again;

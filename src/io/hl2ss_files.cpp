@@ -170,7 +170,8 @@ std::optional<AhatPacket> RecordingReader::next() {
     if (size != kRawPayload)  // checked before any allocation
         throw InputError(path_.string() + ": packet " + std::to_string(packets_) + " claims a " + std::to_string(size) +
                          "-byte payload; a lossless AHAT payload is " + std::to_string(kRawPayload));
-    std::vector<std::uint8_t> payload(size);
+    std::vector<std::uint8_t>& payload = payload_;  // one buffer for the whole file
+    payload.resize(size);
     std::array<float, 16> pose{};
     in_.read(reinterpret_cast<char*>(payload.data()), size);
     const bool whole_payload = static_cast<std::size_t>(in_.gcount()) == size;

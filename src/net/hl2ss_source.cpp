@@ -122,6 +122,9 @@ void Hl2ssSource::push(hl2ss::AhatPacket&& packet) {
         }
         session::SourceFrame f;
         f.frame = std::move(packet.frame);
+        // hl2ss packets carry no frame counter: ours counts on across reconnects, so POSEs,
+        // recordings and reports can tell frames apart.
+        f.frame.sequence = counts_.packets - 1;
         f.connection = 1;
         queue_.emplace_back(std::move(f));
         ++queued_frames_;

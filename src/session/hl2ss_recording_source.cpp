@@ -1,9 +1,5 @@
 #include "easyreg/session/hl2ss_recording_source.hpp"
 
-#include <thread>
-
-#include "easyreg/core/ticks.hpp"
-
 namespace easyreg::session {
 
 Hl2ssRecordingSource::Hl2ssRecordingSource(const std::filesystem::path& recording, const std::filesystem::path& calibration_dir,
@@ -21,13 +17,7 @@ SourceBatch Hl2ssRecordingSource::take(std::chrono::milliseconds) {
         b.ended = b.items.empty();
         return b;
     }
-    if (!first_ticks_) {
-        first_ticks_ = packet->frame.host_ticks;
-        t0_ = Clock::now();
-    }
-    if (realtime_)
-        std::this_thread::sleep_until(t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                                ticks_to_seconds(packet->frame.host_ticks - *first_ticks_))));
+    if (realtime_) pacer_.wait(packet->frame.host_ticks);
     SourceFrame f;
     f.frame = std::move(packet->frame);
     f.connection = 1;

@@ -9,6 +9,15 @@
 
 namespace easyreg::session {
 
+void TimestampPacer::wait(std::int64_t host_ticks) {
+    if (!first_ticks_) {
+        first_ticks_ = host_ticks;
+        t0_ = Clock::now();
+    }
+    std::this_thread::sleep_until(t0_ + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double>(ticks_to_seconds(host_ticks - *first_ticks_))));
+}
+
 RecordingSource::RecordingSource(const std::filesystem::path& recording, RecordingSourceOptions options)
     : reader_(recording), options_(options), events_(read_events(recording)) {
     // The reader owns the camera; the pipeline shares it for as long as this source lives.
@@ -34,13 +43,7 @@ SourceBatch RecordingSource::take(std::chrono::milliseconds) {
         return batch;
     }
     ++index_;
-    if (!first_ticks_) {
-        first_ticks_ = rec->frame.host_ticks;
-        t0_ = Clock::now();
-    }
-    if (options_.realtime)
-        std::this_thread::sleep_until(t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                                ticks_to_seconds(rec->frame.host_ticks - *first_ticks_))));
+    if (options_.realtime) pacer_.wait(rec->frame.host_ticks);
     SourceFrame f;
     f.dropped_at_source = rec->server_dropped && !options_.all_frames;
     dropped_ += f.dropped_at_source;

@@ -146,14 +146,10 @@ json report_to_json(const SessionReport& r) {
     return report;
 }
 
-void ReportSink::on_frame(const SessionFrame& f) {
-    if (!f.result || !f.frame) return;
+FrameOutcome outcome_of(const SessionFrame& f) {
     const FrameResult& r = *f.result;
-    std::lock_guard lock(mutex_);
-    if (!first_ticks_) first_ticks_ = f.frame->host_ticks;
     FrameOutcome o;
     o.sequence = r.frame_sequence;
-    o.t_s = ticks_to_seconds(f.frame->host_ticks - *first_ticks_);
     o.T_camera_model_truth = f.T_camera_model_truth;
     o.answered = true;
     o.state = r.state;
@@ -162,8 +158,19 @@ void ReportSink::on_frame(const SessionFrame& f) {
     o.pose_valid = r.pose_valid;
     o.catch_up = f.catch_up;
     o.T_camera_model = r.T_camera_model;
-    o.server_latency_ms = r.processing_ms;
-    o.answered_s = o.t_s + r.processing_ms * 1e-3;
+    o.server_latency_ms = f.latency_ms;
+    return o;
+}
+
+void ReportSink::on_frame(const SessionFrame& f) {
+    if (!f.result || !f.frame) return;
+    std::lock_guard lock(mutex_);
+    if (!first_ticks_) first_ticks_ = f.frame->host_ticks;
+    // A recording's time is its own: when each frame was taken, plus the pipeline's time on it.
+    FrameOutcome o = outcome_of(f);
+    o.t_s = ticks_to_seconds(f.frame->host_ticks - *first_ticks_);
+    o.server_latency_ms = f.result->processing_ms;
+    o.answered_s = o.t_s + f.result->processing_ms * 1e-3;
     outcomes_.push_back(o);
 }
 

@@ -113,4 +113,31 @@ void Hl2ssEmulator::serve_client(int fd) {
     replays_ += options_.repeat;
 }
 
+net::Hl2ssCounts play_through_hl2ss(const Simulator& simulator, const CameraModel& camera, session::SessionCore& core,
+                                    int divisor, const std::filesystem::path& calibration_dir,
+                                    std::function<void(int, const std::string&)> log) {
+    Hl2ssEmulatorOptions eo;
+    eo.port = 0;
+    Hl2ssEmulator emulator(simulator, camera, eo);
+    emulator.start_in_background();
+    net::Hl2ssParams p;
+    p.host = "127.0.0.1";
+    p.port = emulator.port();
+    p.divisor = divisor;
+    p.calibration_dir = calibration_dir;
+    net::Hl2ssSource source(p, std::move(log));
+    source.start();
+    std::thread processing([&] { core.run(source); });
+    const auto expected = static_cast<std::uint64_t>((simulator.scenario().frames + divisor - 1) / divisor);
+    const auto deadline = Clock::now() + std::chrono::seconds(60) +
+                          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                              static_cast<double>(simulator.scenario().frames) / simulator.scenario().fps));
+    while (source.counts().packets < expected && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last frames' processing
+    source.stop();
+    processing.join();
+    emulator.stop();
+    return source.counts();
+}
+
 }  // namespace easyreg::sim

@@ -84,6 +84,7 @@ private:
     std::ifstream in_;
     StreamConfig config_;
     std::string user_;
+    std::vector<std::uint8_t> payload_;
     bool truncated_ = false;
     std::uint64_t packets_ = 0;
 };

@@ -65,7 +65,7 @@ private:
     std::vector<session::SourceItem> queue_;
     std::size_t queued_frames_ = 0;
     std::uint64_t overflowed_since_take_ = 0;
-    bool started_session_ = false, ended_ = false;
+    bool ended_ = false;
     Hl2ssCounts counts_;
 };
 

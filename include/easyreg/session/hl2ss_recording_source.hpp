@@ -23,8 +23,7 @@ private:
     hl2ss::Calibration calibration_;
     hl2ss::RecordingReader reader_;
     bool realtime_ = false, started_ = false;
-    std::optional<std::int64_t> first_ticks_;
-    Clock::time_point t0_;
+    TimestampPacer pacer_;
 };
 
 }  // namespace easyreg::session

@@ -44,8 +44,7 @@ private:
     std::vector<RecordedEvent> events_;
     std::size_t next_event_ = 0;
     std::uint64_t index_ = 0, dropped_ = 0;
-    std::optional<std::int64_t> first_ticks_;
-    Clock::time_point t0_;
+    TimestampPacer pacer_;
 };
 
 }  // namespace easyreg::session

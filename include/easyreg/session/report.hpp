@@ -71,6 +71,11 @@ struct SessionReport {
 /// The report's JSON object (docs/benchmarks.md keys).
 [[nodiscard]] nlohmann::json report_to_json(const SessionReport& report);
 
+/// What a processed frame's result says (state, reason, pose, flags, latency received →
+/// result, ground truth when the frame carried it); time and sequence are the caller's to
+/// refine. `frame.result` must be set.
+[[nodiscard]] FrameOutcome outcome_of(const SessionFrame& frame);
+
 /// Collects the outcomes of a session run by the core (replay, simulator source) for scoring.
 /// Frames that were not processed are left out, as a replay skips them.
 class ReportSink : public SessionSink {

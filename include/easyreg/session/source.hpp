@@ -35,6 +35,17 @@ struct SourceBatch {
     std::uint64_t overflowed = 0;  ///< frames the source lost since the last batch (a full queue)
 };
 
+/// Paces a recording by its frames' host ticks: `wait(ticks)` returns when as much wall time
+/// has passed since the first frame as the recording says.
+class TimestampPacer {
+public:
+    void wait(std::int64_t host_ticks);
+
+private:
+    std::optional<std::int64_t> first_ticks_;
+    Clock::time_point t0_;
+};
+
 class FrameSource {
 public:
     virtual ~FrameSource() = default;

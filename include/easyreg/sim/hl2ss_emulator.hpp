@@ -10,7 +10,11 @@
 #include <thread>
 #include <vector>
 
+#include <filesystem>
+
+#include "easyreg/net/hl2ss_source.hpp"
 #include "easyreg/net/socket.hpp"
+#include "easyreg/session/session_core.hpp"
 #include "easyreg/sim/simulator.hpp"
 
 namespace easyreg::sim {
@@ -48,5 +52,14 @@ private:
     int replays_ = 0;  ///< plays of the frames so far (the clock continues from them)
     std::thread thread_;
 };
+
+/// `serve --hl2ss` against `simulate --serve-hl2ss`, in one process: the emulator on a free
+/// loopback port, the live hl2ss source (calibration from `calibration_dir`, else fetched and
+/// cached there) and `core`, which the caller has built with its sinks — before anything
+/// streams, as serve does, or the frames that queue meanwhile would all be dropped. Returns
+/// once every packet of one play has arrived and the core has finished.
+net::Hl2ssCounts play_through_hl2ss(const Simulator& simulator, const CameraModel& camera, session::SessionCore& core,
+                                    int divisor, const std::filesystem::path& calibration_dir,
+                                    std::function<void(int, const std::string&)> log = [](int, const std::string&) {});
 
 }  // namespace easyreg::sim
