@@ -61,6 +61,7 @@ target_link_libraries(easyreg_pcl_convert INTERFACE easyreg_core)
 # Registration: the TLS solver (own), features and matching (PCL inside the .cpp files).
 add_library(easyreg_registration STATIC
   registration/features.cpp
+  registration/fpfh.cpp
   registration/global_registration.cpp
   registration/max_clique.cpp
   registration/anderson.cpp

@@ -5,6 +5,7 @@ add_executable(easyreg_tests
   test_calibration.cpp
   test_camera.cpp
   test_cli.cpp
+  test_fpfh.cpp
   test_frame_cloud.cpp
   test_igtl.cpp
   test_global_registration.cpp

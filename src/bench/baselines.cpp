@@ -1,7 +1,9 @@
 // Baselines: PCL and Open3D types stay in this file.
 #include "easyreg/bench/baselines.hpp"
 
+#include <pcl/features/fpfh_omp.h>
 #include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
 
 #include <chrono>
@@ -114,6 +116,25 @@ BaselineResult run_baseline(const std::string& name, const FeatureCloud& model, 
     if (name == "open3d_ransac" || name == "open3d_fgr") return open3d_baseline(name, model, scene, distance_mm);
 #endif
     throw std::invalid_argument("unknown baseline '" + name + "'");
+}
+
+std::vector<Fpfh> pcl_fpfh_descriptors(const PointCloud& cloud, const std::vector<int>& keypoints, double radius_mm) {
+    const auto pc = detail::to_pcl_normals(cloud);
+    auto kp = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+    for (int i : keypoints) kp->push_back((*pc)[i]);
+    pcl::FPFHEstimationOMP<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33> fpfh;
+    fpfh.setNumberOfThreads(0);
+    fpfh.setInputCloud(kp);
+    fpfh.setSearchSurface(pc);
+    fpfh.setInputNormals(pc);
+    fpfh.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointNormal>>());
+    fpfh.setRadiusSearch(radius_mm);
+    pcl::PointCloud<pcl::FPFHSignature33> desc;
+    fpfh.compute(desc);
+    std::vector<Fpfh> out(desc.size());
+    for (std::size_t k = 0; k < desc.size(); ++k)
+        std::copy(std::begin(desc[k].histogram), std::end(desc[k].histogram), out[k].begin());
+    return out;
 }
 
 }  // namespace easyreg::bench

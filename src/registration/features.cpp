@@ -1,9 +1,8 @@
-// Normals, curvature, keypoints and FPFH. PCL types stay in this file.
+// Normals, curvature, keypoints and visibility (FPFH: fpfh.cpp). PCL types stay in this file.
 #include "easyreg/registration/features.hpp"
 
 #include "pcl_convert.hpp"
 
-#include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
@@ -118,26 +117,6 @@ std::vector<int> sample_keypoints(const PointCloud& cloud, const std::vector<dou
         chosen.push_back(i);
     }
     return chosen;
-}
-
-std::vector<Fpfh> fpfh_descriptors(const PointCloud& cloud, const std::vector<int>& keypoints,
-                                   double radius_mm) {
-    const auto pc = detail::to_pcl_normals(cloud);
-    auto kp = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
-    for (int i : keypoints) kp->push_back((*pc)[i]);
-    pcl::FPFHEstimationOMP<pcl::PointNormal, pcl::PointNormal, pcl::FPFHSignature33> fpfh;
-    fpfh.setNumberOfThreads(0);
-    fpfh.setInputCloud(kp);
-    fpfh.setSearchSurface(pc);
-    fpfh.setInputNormals(pc);
-    fpfh.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointNormal>>());
-    fpfh.setRadiusSearch(radius_mm);
-    pcl::PointCloud<pcl::FPFHSignature33> desc;
-    fpfh.compute(desc);
-    std::vector<Fpfh> out(desc.size());
-    for (std::size_t k = 0; k < desc.size(); ++k)
-        std::copy(std::begin(desc[k].histogram), std::end(desc[k].histogram), out[k].begin());
-    return out;
 }
 
 std::vector<int> visible_from(const PointCloud& cloud, const Vec3& view_dir, double cell_mm,

@@ -27,4 +27,9 @@ struct BaselineResult {
 [[nodiscard]] BaselineResult run_baseline(const std::string& name, const FeatureCloud& model,
                                           const FeatureCloud& scene, double distance_mm);
 
+/// PCL's FPFHEstimationOMP on the same inputs as easyreg::fpfh_descriptors: the reference our
+/// own implementation is tested against (and what the pipeline used before it).
+[[nodiscard]] std::vector<Fpfh> pcl_fpfh_descriptors(const PointCloud& cloud_with_normals,
+                                                     const std::vector<int>& keypoints, double radius_mm);
+
 }  // namespace easyreg::bench

@@ -1,7 +1,8 @@
 #pragma once
 // Local surface features for global registration (paper: "Coarse Registration via Modified
 // TEASER++ with Curvature-Aware Sampling"): normals and curvature, curvature-aware keypoints,
-// FPFH descriptors. Lengths in mm. PCL does the numerics inside the .cpp.
+// FPFH descriptors. Lengths in mm. PCL does the normals inside the .cpp; FPFH is our own, in
+// PCL's variant (fpfh.cpp).
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -51,7 +52,9 @@ void estimate_normals_and_curvature(PointCloud& cloud, std::vector<double>& curv
                                                 const std::vector<double>& curvature,
                                                 const FeatureParams& params);
 
-/// FPFH of the given points of a cloud with normals, over the whole cloud as support.
+/// FPFH of the given points of a cloud with normals, over the whole cloud as support: PCL's
+/// FPFHEstimation to float rounding (tested against it), on every core. A keypoint that is not
+/// finite gets NaN.
 [[nodiscard]] std::vector<Fpfh> fpfh_descriptors(const PointCloud& cloud_with_normals,
                                                  const std::vector<int>& keypoints, double radius_mm);
 
