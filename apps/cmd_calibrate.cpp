@@ -18,6 +18,7 @@
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/core/median_frame.hpp"
 #include "easyreg/io/image_io.hpp"
 #include "easyreg/io/recording.hpp"
 
@@ -45,7 +46,7 @@ int run_fov(const FovArgs& a) {
 
 struct DepthCorrectionArgs {
     std::string recording, tool_points, region, output;
-    int frames = 10, stride = 1;
+    int frames = 10;
     double max_pair_distance_mm = 15.0;
 };
 
@@ -62,60 +63,39 @@ Region parse_region(const std::string& text) {
     return SphereRegion{Vec3(x, y, z), r};
 }
 
-Vec3 region_centre(const Region& r, const PointCloud& measured) {
+/// Where a correction's movement is reported: the region's centre, or `fallback` (everywhere).
+Vec3 region_centre(const Region& r, const Vec3& fallback) {
     if (const auto* s = std::get_if<SphereRegion>(&r)) return s->center_mm;
     if (const auto* b = std::get_if<BoxRegion>(&r)) return b->T_frame_box.translation();
-    return bounding_box(measured.points).center();
+    return fallback;
 }
 
 /// The measured surface: per pixel, the median valid depth over the first `frames` frames (a
-/// still headset), un-projected through the recording's camera. One point per pixel, so a
-/// local plane through neighbours spans the surface, not one pixel's repeated readings.
-PointCloud measured_cloud(const std::string& path, int frames, int stride) {
-    RecordingReader reader(path);
-    std::optional<Frame> first;
-    std::vector<std::vector<std::uint16_t>> readings;
-    int used = 0;
-    while (used < frames) {
+/// still headset).
+Frame median_recorded_frame(RecordingReader& reader, const std::string& path, int frames) {
+    std::vector<Frame> read;
+    while (static_cast<int>(read.size()) < frames) {
         const auto rec = reader.next();
         if (!rec) break;
-        if (!first) {
-            first = rec->frame;
-            readings.resize(first->depth_mm.size());
-        }
-        if (rec->frame.depth_mm.size() != readings.size()) continue;
-        for (std::size_t i = 0; i < readings.size(); ++i) {
-            const std::uint16_t d = rec->frame.depth_mm[i];
-            if (d > 0 && d < 4090) readings[i].push_back(d);
-        }
-        ++used;
+        read.push_back(rec->frame);
     }
-    if (!first)
+    if (read.empty())
         throw InputError(path + ": no intact frames" + (reader.damage().any() ? " (" + reader.damage().describe() + ")" : ""));
-    Frame median = *first;
-    for (std::size_t i = 0; i < readings.size(); ++i) {
-        auto& r = readings[i];
-        if (2 * r.size() <= static_cast<std::size_t>(used)) {  // invalid in most frames
-            median.depth_mm[i] = 0;
-            continue;
-        }
-        std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-        median.depth_mm[i] = r[r.size() / 2];
-    }
-    FrameCloudParams fp;
-    fp.pixel_stride = stride;
-    return frame_to_cloud(median, reader.camera(), fp).cloud;
+    return median_depth_frame(read);
 }
 
 int run_depth_correction(const DepthCorrectionArgs& a) {
     const Region region = parse_region(a.region);
     const std::vector<Vec3> tool = read_tool_points_csv(a.tool_points);
-    const PointCloud measured = measured_cloud(a.recording, a.frames, a.stride);
+    RecordingReader reader(a.recording);
+    const Frame frame = median_recorded_frame(reader, a.recording, a.frames);
+    const CameraModel& camera = reader.camera();
     DepthCorrectionParams p;
     p.max_pair_distance_mm = a.max_pair_distance_mm;
     DepthCorrectionFit fit;
     try {
-        fit = fit_depth_correction(measured, tool, region, p);
+        // The server's fit for TOOL_POINTS, on the same kind of data: one way to pair and fit.
+        fit = fit_depth_correction_along_rays(frame, camera, tool, region, p);
     } catch (const std::invalid_argument& e) {
         throw InputError(std::string(e.what()) + " (--tool-points " + a.tool_points + ", --recording " + a.recording +
                          (a.region.empty() ? "" : ", --region " + a.region) + ")");
@@ -123,19 +103,19 @@ int run_depth_correction(const DepthCorrectionArgs& a) {
     // Outside the region: the error there, and what it would be if this region's correction
     // were applied there too (a region-specific correction need not carry over).
     std::vector<Vec3> outside_tool;
-    PointCloud outside;
     for (const auto& L : tool)
         if (!region_contains(region, L)) outside_tool.push_back(L);
-    for (const auto& x : measured.points)
-        if (!region_contains(region, x)) outside.points.push_back(x);
-    const PointErrors out_before = tool_point_errors(outside, outside_tool, p.max_pair_distance_mm);
-    const PointErrors out_after =
-        tool_point_errors(transformed(outside, fit.correction.T_corrected_measured), outside_tool, p.max_pair_distance_mm);
-
+    const RayPairs outside = pair_tool_points_along_rays(frame, camera, outside_tool, {}, p.max_pair_distance_mm);
+    PointErrors out_before, out_after;
     const Pose& T = fit.correction.T_corrected_measured;
+    for (std::size_t i = 0; i < outside.tool.size(); ++i) {
+        out_before.distance_mm.push_back((outside.measured[i] - outside.tool[i]).norm());
+        out_after.distance_mm.push_back((T * outside.measured[i] - outside.tool[i]).norm());
+    }
+    const Vec3 centre = region_centre(region, tool.empty() ? Vec3::Zero() : Vec3(bounding_box(tool).center()));
     std::cout << std::fixed << std::setprecision(2) << "tool points: " << fit.tool_points << " in the region ("
-              << fit.paired << " paired), " << outside_tool.size() << " outside\n"
-              << "correction: moves the region's centre " << (T * region_centre(region, measured) - region_centre(region, measured)).norm()
+              << fit.paired << " paired along their rays), " << outside_tool.size() << " outside\n"
+              << "correction: moves the region's centre " << (T * centre - centre).norm()
               << " mm, turns " << rotation_angle_deg(T.linear()) << " deg\n"
               << "inside the region: median error " << fit.before.median_mm() << " -> " << fit.after.median_mm()
               << " mm (" << std::setprecision(0) << 100 * fit.reduction << " % less)\n";
@@ -380,7 +360,6 @@ void register_calibrate(CLI::App& app) {
     d->add_option("--region", dc->region, "X,Y,Z,RADIUS (mm, camera frame): where the correction applies; default everywhere");
     d->add_option("--frames", dc->frames, "frames of the recording that make up the measured surface")
         ->capture_default_str()->check(CLI::Range(1, 100000));
-    d->add_option("--stride", dc->stride, "use every n-th pixel")->capture_default_str()->check(CLI::Range(1, 16));
     d->add_option("--max-pair-distance", dc->max_pair_distance_mm,
                   "a tool point farther than this (mm) from the measured surface is not used")
         ->capture_default_str()->check(CLI::Range(0.1, 1000.0));

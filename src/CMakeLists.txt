@@ -6,6 +6,7 @@ add_library(easyreg_core STATIC
   core/depth_accuracy.cpp
   core/camera_model.cpp
   core/depth_correction.cpp
+  core/median_frame.cpp
   core/frame_cloud.cpp
   core/geometry.cpp
   core/image.cpp

@@ -8,9 +8,15 @@
 #include <thread>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "easyreg/core/frame_cloud.hpp"
+#include "easyreg/core/median_frame.hpp"
+#include "easyreg/io/depth_correction_io.hpp"
+#include "easyreg/registration/depth_correction.hpp"
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/raycast.hpp"
 #include "easyreg/io/recording.hpp"
@@ -179,7 +185,7 @@ TEST(Cli, CalibrateDepthCorrectionOnASimulatedRecording) {
     csv.close();
     ASSERT_GT(written, 40);
     std::ostringstream region;
-    region << centre_camera.x() << "," << centre_camera.y() << "," << centre_camera.z() << ",70";
+    region << std::setprecision(17) << centre_camera.x() << "," << centre_camera.y() << "," << centre_camera.z() << ",70";
     const auto r = run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " +
                        q(dir / "tool.csv") + " --region " + region.str() + " -o " + q(dir / "c.json"));
     ASSERT_EQ(r.code, 0) << r.out;
@@ -189,6 +195,26 @@ TEST(Cli, CalibrateDepthCorrectionOnASimulatedRecording) {
     EXPECT_GT(j.at("reduction").get<double>(), 0.7) << r.out;
     EXPECT_GT(j.at("before").at("median_mm").get<double>(), 3.0) << r.out;
     EXPECT_LT(j.at("after").at("median_mm").get<double>(), 1.0) << r.out;
+    // One fit: the server's (TOOL_POINTS, pairing along rays) on the median of the same frames
+    // gives the very correction the command wrote.
+    {
+        RecordingReader again(dir / "s.ereg");
+        std::vector<Frame> frames;
+        while (const auto f = again.next()) frames.push_back(f->frame);
+        std::vector<Vec3> tool;
+        std::ifstream points(dir / "tool.csv");
+        std::string line;
+        std::getline(points, line);  // header
+        for (double x, y, z; std::getline(points, line);) {
+            std::replace(line.begin(), line.end(), ',', ' ');
+            std::istringstream(line) >> x >> y >> z;
+            tool.emplace_back(x, y, z);
+        }
+        const DepthCorrectionFit served = fit_depth_correction_along_rays(
+            median_depth_frame(frames), again.camera(), tool, SphereRegion{centre_camera, 70.0});
+        const DepthCorrection written_fit = load_depth_correction(dir / "c.json");
+        EXPECT_TRUE(written_fit.T_corrected_measured.isApprox(served.correction.T_corrected_measured, 1e-9));
+    }
     // Mistakes: a malformed region, a tool-point file with a bad line, too few points.
     EXPECT_EQ(run("calibrate depth-correction --recording " + q(dir / "s.ereg") + " --tool-points " +
                   q(dir / "tool.csv") + " --region 1,2,3 -o " + q(dir / "x.json")).code, 2);

@@ -115,14 +115,15 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
     return fit;
 }
 
-DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
-                                                 const std::vector<Vec3>& tool_camera, const Region& region,
-                                                 const DepthCorrectionParams& p) {
+RayPairs pair_tool_points_along_rays(const Frame& frame, const CameraModel& camera,
+                                     const std::vector<Vec3>& tool_camera, const Region& region,
+                                     double max_pair_distance_mm) {
     if (!frame.consistent() || frame.width != camera.width() || frame.height != camera.height())
         throw std::invalid_argument("depth correction: the frame does not match the camera model");
     // ToF errs along each pixel's ray, so each tool point is paired with what the sensor
     // measured on its own ray (the median range of a 5x5 pixel window, against the noise).
-    std::vector<Vec3> measured, tool;
+    RayPairs pairs;
+    auto& [measured, tool] = pairs;
     for (const Vec3& L : tool_camera) {
         if (!region_contains(region, L)) continue;
         const auto px = camera.project(L);
@@ -134,7 +135,7 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
                 if (const std::uint16_t d = frame.depth_at(u, v); is_valid_depth(d)) ranges.push_back(d);
         if (ranges.size() < 5) continue;
         const Vec3 m = L.normalized() * median(ranges);
-        if ((m - L).norm() > p.max_pair_distance_mm) continue;  // traced off the surface
+        if ((m - L).norm() > max_pair_distance_mm) continue;  // traced off the surface
         measured.push_back(m);
         tool.push_back(L);
     }
@@ -150,6 +151,13 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
         measured.resize(k);
         tool.resize(k);
     }
+    return pairs;
+}
+
+DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
+                                                 const std::vector<Vec3>& tool_camera, const Region& region,
+                                                 const DepthCorrectionParams& p) {
+    const auto [measured, tool] = pair_tool_points_along_rays(frame, camera, tool_camera, region, p.max_pair_distance_mm);
     DepthCorrectionFit fit;
     fit.tool_points = static_cast<int>(tool_camera.size());
     fit.paired = static_cast<int>(tool.size());

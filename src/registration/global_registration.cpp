@@ -10,9 +10,11 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -36,7 +38,7 @@ std::vector<double> relative_curvature(const FeatureCloud& f) {
 }  // namespace
 
 struct GlobalRegistration::Impl {
-    double overlap_with(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, Aabb scene_box, const Pose& T_camera_model,
+    double overlap_with(const NearestNeighbors& scene, Aabb scene_box, const Pose& T_camera_model,
                         const GlobalRegistrationParams& params) const;
 
     FeatureCloud model;
@@ -100,7 +102,45 @@ GlobalRegistration& GlobalRegistration::operator=(GlobalRegistration&&) noexcept
 
 const FeatureCloud& GlobalRegistration::model_features() const { return impl_->model; }
 
+// A scene descriptor's nearest model descriptors: what matching needs of the descriptor tree,
+// kept per pooled scene keypoint so attempts that share keypoints search once.
+struct GlobalRegistration::Knn {
+    std::vector<int> idx;
+    std::vector<float> d2;
+    int found = 0;
+};
+
+struct GlobalRegistration::KnnSearch {
+    const pcl::KdTreeFLANN<pcl::FPFHSignature33>& tree;
+    int k;
+    Knn operator()(const Fpfh& d) const {
+        Knn r;
+        r.idx.resize(k);
+        r.d2.resize(k);
+        pcl::FPFHSignature33 q;
+        std::copy(d.begin(), d.end(), q.histogram);
+        r.found = tree.nearestKSearch(q, k, r.idx, r.d2);
+        return r;
+    }
+};
+
+int GlobalRegistration::knn_count() const {
+    const auto& mp = params_.matching;
+    return std::max(mp.top_k, mp.ratio < 1.0 ? 2 : 1);
+}
+
 Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
+    const KnnSearch search{impl_->model_descriptor_tree, knn_count()};
+    std::vector<Knn> knn(scene.descriptors.size());
+    const auto n = static_cast<std::ptrdiff_t>(knn.size());
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::ptrdiff_t s = 0; s < n; ++s) knn[s] = search(scene.descriptors[s]);
+    std::vector<const Knn*> of(knn.size());
+    for (std::size_t s = 0; s < knn.size(); ++s) of[s] = &knn[s];
+    return match_with(scene, of);
+}
+
+Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const std::vector<const Knn*>& knn_of) const {
     const auto& mp = params_.matching;
     const FeatureCloud& model = impl_->model;
     Correspondences out;
@@ -115,11 +155,13 @@ Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
         double dist;
     };
     std::vector<Candidate> cands;
-    const int k = std::max(mp.top_k, mp.ratio < 1.0 ? 2 : 1);
-    std::vector<int> idx(k), idx1(1);
-    std::vector<float> d2(k), d21(1);
+    std::vector<int> idx1(1);
+    std::vector<float> d21(1);
     for (int s = 0; s < static_cast<int>(scene.descriptors.size()); ++s) {
-        const int found = impl_->model_descriptor_tree.nearestKSearch((*scene_desc)[s], k, idx, d2);
+        const Knn& nn = *knn_of[s];
+        const int found = nn.found;
+        const auto& idx = nn.idx;
+        const auto& d2 = nn.d2;
         if (found == 0) continue;
         if (mp.ratio < 1.0 && found > 1 && std::sqrt(d2[0]) > mp.ratio * std::sqrt(d2[1])) continue;
         for (int j = 0; j < std::min(found, mp.top_k); ++j) {
@@ -158,7 +200,7 @@ Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
     return out;
 }
 
-double GlobalRegistration::Impl::overlap_with(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, Aabb box,
+double GlobalRegistration::Impl::overlap_with(const NearestNeighbors& scene, Aabb box,
                                               const Pose& T_camera_model,
                                               const GlobalRegistrationParams& params) const {
     const auto& vp = params.validation;
@@ -170,14 +212,13 @@ double GlobalRegistration::Impl::overlap_with(const pcl::KdTreeFLANN<pcl::PointX
     const Vec3 view_dir = bounding_box(model_in_camera.points).center().normalized();
     const double voxel = params.model_features.voxel_mm;
     int seen = 0, landed = 0;
-    std::vector<int> idx(1);
-    std::vector<float> d2(1);
-    const float limit2 = static_cast<float>(vp.surface_distance_mm * vp.surface_distance_mm);
+    const double limit2 = vp.surface_distance_mm * vp.surface_distance_mm;
     for (int i : visible_from(model_in_camera, view_dir, 1.5 * voxel, 2.0 * voxel)) {
         const Vec3& p = model_in_camera.points[i];
         if ((p.array() < box.min.array()).any() || (p.array() > box.max.array()).any()) continue;
         ++seen;
-        if (tree.nearestKSearch(detail::to_pcl_point(p), 1, idx, d2) > 0 && d2[0] <= limit2) ++landed;
+        const NearestNeighbors::Hit hit = scene.nearest(p);
+        if (hit.index >= 0 && hit.distance_sq_mm2 <= limit2) ++landed;
     }
     if (seen < vp.min_facing_points) return 0.0;
     return static_cast<double>(landed) / seen;
@@ -237,8 +278,8 @@ FeatureCloud GlobalRegistration::describe_scene(const PointCloud& scene_points, 
 struct GlobalRegistration::SceneContext {
     FeatureCloud features;
     Aabb box;
-    std::unique_ptr<IcpTarget> target;
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    std::unique_ptr<IcpTarget> target;  ///< the polish's target; its tree also answers validation
+    std::vector<std::optional<Knn>> knn;  ///< per pooled keypoint, searched when first needed
 };
 
 namespace {
@@ -249,6 +290,22 @@ bool same_pose(const Pose& a, const Pose& b, const Vec3& centre_model) {
 }
 
 }  // namespace
+
+double GlobalRegistration::search_descriptors(SceneContext& ctx, int first, int last) const {
+    const auto t0 = Clock::now();
+    std::vector<std::size_t> todo;
+    for (int k = first; k < last; ++k)
+        for (std::size_t i : attempt_keypoints(ctx, k))
+            if (!ctx.knn[i]) {
+                ctx.knn[i].emplace();  // claimed, so a keypoint two attempts share is searched once
+                todo.push_back(i);
+            }
+    const KnnSearch search{impl_->model_descriptor_tree, knn_count()};
+    const auto n = static_cast<std::ptrdiff_t>(todo.size());
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::ptrdiff_t j = 0; j < n; ++j) *ctx.knn[todo[j]] = search(ctx.features.descriptors[todo[j]]);
+    return ms_since(t0) / std::max(1, last - first);
+}
 
 GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) const {
     const auto t_start = Clock::now();
@@ -271,7 +328,6 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
     }
     ctx.box = bounding_box(all.cloud.points);
     ctx.target = std::make_unique<IcpTarget>(all.cloud);
-    ctx.tree.setInputCloud(detail::to_pcl_xyz(all.cloud.points));
 
     // Attempts on different keypoint subsets (each still a curvature-weighted sample). A valid
     // pose is confirmed by a second attempt that finds the same pose; two valid poses that
@@ -279,8 +335,21 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
     const Vec3 centre = bounding_box(impl_->model.cloud.points).center();
     std::vector<GlobalResult> valid;
     GlobalResult best_invalid;
-    for (int k = 0; k < std::max(1, params_.max_attempts); ++k) {
-        GlobalResult r = attempt(ctx, k);
+    ctx.knn.resize(all.keypoints.size());
+    // Attempts run two at a time, one per core, and are then taken in order exactly as one at
+    // a time would take them: the answer does not depend on the threads (a pair's second
+    // attempt is wasted when the first decides).
+    const int max_attempts = std::max(1, params_.max_attempts);
+    std::vector<GlobalResult> batch;
+    for (int k = 0; k < max_attempts; ++k) {
+        if (k % 2 == 0) {
+            const int last = std::min(k + 2, max_attempts);
+            const double knn_ms = search_descriptors(ctx, k, last);
+            batch.assign(static_cast<std::size_t>(last - k), GlobalResult{});
+#pragma omp parallel for num_threads(2) schedule(static, 1)
+            for (int b = 0; b < last - k; ++b) batch[b] = attempt(ctx, k + b, knn_ms);
+        }
+        GlobalResult r = std::move(batch[k % 2]);
         add_timings(sum, r.timings);
         if (!r.valid) {
             if (r.overlap >= best_invalid.overlap || best_invalid.reason.empty()) best_invalid = std::move(r);
@@ -360,22 +429,38 @@ void GlobalRegistration::check_symmetric_poses(const SceneContext& ctx, GlobalRe
     for (const auto& p : in_camera.points) cov += (p - c) * (p - c).transpose();
     const Eigen::Matrix3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors();
     const double margin = params_.validation.ambiguity_margin;
-    double runner_up = 0.0;
-    for (int a = 0; a < 3; ++a) {
+    IcpParams scoring = params_.refinement;
+    scoring.max_iterations = params_.symmetry_polish_iterations;
+    struct Flipped {
+        Pose T_camera_model;
+        double rmse_mm = 0.0, overlap = 0.0;
+    };
+    auto try_flip = [&](int axis, const Pose& T_camera_model) {
         Pose flip = Pose::Identity();
-        flip.linear() = Eigen::AngleAxisd(M_PI, axes.col(a)).toRotationMatrix();
+        flip.linear() = Eigen::AngleAxisd(M_PI, axes.col(axis)).toRotationMatrix();
         flip.translation() = c - flip.linear() * c;
-        IcpParams scoring = params_.refinement;
-        scoring.max_iterations = params_.symmetry_polish_iterations;
-        const IcpResult icp = polish(ctx, flip * r.T_camera_model, scoring);
-        const double ov = impl_->overlap_with(ctx.tree, ctx.box, icp.T_target_source, params_);
-        if (ov > r.overlap + margin) {  // clearly better: the first answer was the flip
-            r.T_camera_model = icp.T_target_source;
-            r.rmse_mm = icp.rmse_mm;
+        const IcpResult icp = polish(ctx, flip * T_camera_model, scoring);
+        return Flipped{icp.T_target_source, icp.rmse_mm,
+                       impl_->overlap_with(ctx.target->neighbors(), ctx.box, icp.T_target_source, params_)};
+    };
+    // The three flips of the first pose in parallel; taken in axis order as one at a time
+    // would, so a flip adopted early makes the later ones be redone from the adopted pose.
+    std::array<Flipped, 3> flipped;
+    const Pose first = r.T_camera_model;
+#pragma omp parallel for num_threads(2) schedule(dynamic, 1)
+    for (int a = 0; a < 3; ++a) flipped[a] = try_flip(a, first);
+    double runner_up = 0.0;
+    bool adopted = false;
+    for (int a = 0; a < 3; ++a) {
+        const Flipped f = adopted ? try_flip(a, r.T_camera_model) : flipped[a];
+        if (f.overlap > r.overlap + margin) {  // clearly better: the first answer was the flip
+            r.T_camera_model = f.T_camera_model;
+            r.rmse_mm = f.rmse_mm;
             runner_up = r.overlap;
-            r.overlap = ov;
+            r.overlap = f.overlap;
+            adopted = true;
         } else {
-            runner_up = std::max(runner_up, ov);
+            runner_up = std::max(runner_up, f.overlap);
         }
     }
     r.symmetric_overlap = runner_up;
@@ -388,20 +473,10 @@ void GlobalRegistration::check_symmetric_poses(const SceneContext& ctx, GlobalRe
     }
 }
 
-GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_index) const {
-    const auto t_start = Clock::now();
-    GlobalResult r;
-    auto finish = [&](std::string reason) {
-        r.reason = std::move(reason);
-        r.timings.total_ms = ms_since(t_start);
-        return r;
-    };
-    // This attempt's keypoints: a random subset of the scene's weighted sample (itself
-    // curvature-weighted), max_keypoints of them but at most 3/4 of what the scene offers, so
-    // attempts differ even on a small view.
-    FeatureCloud scene;
-    scene.cloud = ctx.features.cloud;  // shared geometry (copied: match() reads it by index)
-    scene.curvature = ctx.features.curvature;
+std::vector<std::size_t> GlobalRegistration::attempt_keypoints(const SceneContext& ctx, int attempt_index) const {
+    // A random subset of the scene's weighted sample (itself curvature-weighted),
+    // max_keypoints of them but at most 3/4 of what the scene offers, so attempts differ even
+    // on a small view.
     const std::size_t available = ctx.features.keypoints.size();
     const std::size_t take = std::min<std::size_t>(
         static_cast<std::size_t>(params_.scene_features.max_keypoints),
@@ -412,13 +487,29 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
     std::shuffle(order.begin(), order.end(), rng);
     order.resize(std::min(take, available));
     std::sort(order.begin(), order.end());
-    for (std::size_t i : order) {
+    return order;
+}
+
+GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_index, double knn_ms) const {
+    const auto t_start = Clock::now();
+    GlobalResult r;
+    auto finish = [&](std::string reason) {
+        r.reason = std::move(reason);
+        r.timings.total_ms = ms_since(t_start);
+        return r;
+    };
+    FeatureCloud scene;
+    scene.cloud = ctx.features.cloud;  // shared geometry (copied: match_with() reads it by index)
+    scene.curvature = ctx.features.curvature;
+    std::vector<const Knn*> knn;
+    for (std::size_t i : attempt_keypoints(ctx, attempt_index)) {
         scene.keypoints.push_back(ctx.features.keypoints[i]);
         scene.descriptors.push_back(ctx.features.descriptors[i]);
+        knn.push_back(&*ctx.knn[i]);  // searched by register_scene before the attempt ran
     }
     auto t0 = Clock::now();
-    const Correspondences c = match(scene);
-    r.timings.matching_ms = ms_since(t0);
+    const Correspondences c = match_with(scene, knn);
+    r.timings.matching_ms = ms_since(t0) + knn_ms;
     r.correspondences = static_cast<int>(c.model.size());
 
     const TlsSolution sol = solve_tls(c.model, c.scene, c.weight, params_.solver);
@@ -440,7 +531,7 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
         r.timings.refinement_ms = ms_since(t0);
     }
     t0 = Clock::now();
-    r.overlap = impl_->overlap_with(ctx.tree, ctx.box, r.T_camera_model, params_);
+    r.overlap = impl_->overlap_with(ctx.target->neighbors(), ctx.box, r.T_camera_model, params_);
     r.timings.validation_ms = ms_since(t0);
     if (r.overlap < params_.validation.min_overlap)
         return finish("the pose does not explain the scene: " + std::to_string(static_cast<int>(100 * r.overlap)) +

@@ -21,8 +21,9 @@ struct DepthCorrectionParams {
     bool fit_rotation = true;
 };
 
-/// Nearest-neighbour pairing of each ground-truth tool point L_i (camera frame) to the measured
-/// surface — the foot of L_i on the plane through its nearest measured points, so the pairing
+/// For a measured surface known only as a cloud (no frame, so no rays): serve and calibrate
+/// use fit_depth_correction_along_rays below. Nearest-neighbour pairing of each ground-truth
+/// tool point L_i (camera frame) to the measured surface — the foot of L_i on the plane through its nearest measured points, so the pairing
 /// does not inherit the sensor's ~2 mm sample spacing — then the rigid (R, t) taking the paired
 /// measured points onto the L_i (centroids + SVD with the determinant fix), re-paired and
 /// re-fitted until stable. Only tool points and
@@ -33,13 +34,23 @@ struct DepthCorrectionParams {
                                                       const Region& region,
                                                       const DepthCorrectionParams& params = {});
 
+/// Tool points (camera frame) inside `region` paired with what the sensor measured on each
+/// point's own ray: the pairing of fit_depth_correction_along_rays, also for reporting errors.
+struct RayPairs {
+    std::vector<Vec3> measured, tool;  ///< camera frame, mm, pair by pair
+};
+[[nodiscard]] RayPairs pair_tool_points_along_rays(const Frame& frame, const CameraModel& camera,
+                                                   const std::vector<Vec3>& tool_points_camera, const Region& region,
+                                                   double max_pair_distance_mm);
+
 /// The same correction fitted against one frame, pairing each tool point (camera frame) with
 /// the range the sensor measured on the point's own ray (median of a 5x5 pixel window):
 /// time-of-flight errs along rays, and pairing with the nearest measured point leaves the
 /// shift along the surface undetermined (on the simulated skin-covered spine, 1.4 mm of
 /// tracking error against 0.4 mm). Pairs whose range error is over 3 mm from the others'
 /// median (a point traced behind a nearer surface) are dropped. Used by the server for
-/// TOOL_POINTS. Errors (`before`, `after`) are tool point to paired point. Throws
+/// TOOL_POINTS and by `calibrate depth-correction` (on the median of a still headset's frames).
+/// Errors (`before`, `after`) are tool point to paired point. Throws
 /// std::invalid_argument as fit_depth_correction does.
 [[nodiscard]] DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const CameraModel& camera,
                                                                  const std::vector<Vec3>& tool_points_camera,

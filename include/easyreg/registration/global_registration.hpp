@@ -51,9 +51,13 @@ inline FeatureParams ahat_features() {
 }
 
 /// ε for FPFH correspondences: a keypoint's partner is up to about a voxel away, plus AHAT noise.
+/// The clique search ends on a node budget, not on the clock, so the answer does not depend on
+/// what else the machine is doing (replay gives the served poses); the time budget only guards.
 inline TlsSolverParams ahat_solver() {
     TlsSolverParams p;
     p.noise_bound_mm = 6.0;
+    p.clique_node_budget = 5000;
+    p.clique_time_budget_ms = 50.0;
     return p;
 }
 
@@ -163,7 +167,17 @@ public:
 
 private:
     struct SceneContext;
-    [[nodiscard]] GlobalResult attempt(const SceneContext& scene, int attempt_index) const;
+    struct Knn;
+    struct KnnSearch;
+    [[nodiscard]] int knn_count() const;
+    [[nodiscard]] Correspondences match_with(const FeatureCloud& scene, const std::vector<const Knn*>& knn) const;
+    /// The pooled keypoints (indices into the scene's) attempt `attempt_index` matches.
+    [[nodiscard]] std::vector<std::size_t> attempt_keypoints(const SceneContext& scene, int attempt_index) const;
+    /// `knn_ms`: the descriptor searches done for this attempt before it ran (its matching time).
+    [[nodiscard]] GlobalResult attempt(const SceneContext& scene, int attempt_index, double knn_ms) const;
+    /// Searches the descriptors of attempts [first, last) that no earlier attempt searched;
+    /// returns the time per attempt.
+    double search_descriptors(SceneContext& scene, int first, int last) const;
     [[nodiscard]] IcpResult polish(const SceneContext& scene, const Pose& T_camera_model,
                                    const IcpParams& icp_params) const;
     void check_symmetric_poses(const SceneContext& scene, GlobalResult& result) const;

@@ -37,12 +37,9 @@ struct QualityGateParams {
     double jump_slack_deg = 3.0;
 };
 
-inline GlobalRegistrationParams deterministic_global_params() {
-    GlobalRegistrationParams p;
-    p.solver.clique_node_budget = 20000;
-    p.solver.clique_time_budget_ms = 50.0;
-    return p;
-}
+/// The registration the session runs: the defaults, whose clique search ends on a node budget
+/// (ahat_solver()), so replay gives the served poses.
+inline GlobalRegistrationParams deterministic_global_params() { return GlobalRegistrationParams{}; }
 
 struct PipelineParams {
     int registration_pixel_stride = 1;  ///< registration scene: every pixel of the region
