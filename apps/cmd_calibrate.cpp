@@ -2,7 +2,6 @@
 // `serve` and `replay` accept (docs/calibration.md).
 #include <algorithm>
 #include <iomanip>
-#include <optional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -17,7 +16,6 @@
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/file_util.hpp"
-#include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/core/median_frame.hpp"
 #include "easyreg/io/image_io.hpp"
 #include "easyreg/io/recording.hpp"

@@ -8,7 +8,6 @@
 #include "easyreg/bench/baselines.hpp"
 #include "easyreg/bench/registration_trial.hpp"
 #include "easyreg/core/model_prep.hpp"
-#include "easyreg/core/stats.hpp"
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/registration/features.hpp"
 #include "easyreg/registration/global_registration.hpp"

@@ -5,8 +5,9 @@
 //
 // Why our own: PCL's estimator radius-searches every neighbourhood twice and gathers the SPFH
 // points through a std::set on one thread, and its pair features call acos twice per pair to
-// compare two cosines. Here every neighbourhood is found once on a hash grid, in parallel, and
-// only the points a keypoint's support touches get an SPFH.
+// compare two cosines. Here every neighbourhood is found once on a grid, each pair's features
+// are computed once for both of its points, all in parallel, and only the points a keypoint's
+// support touches get an SPFH.
 #include "easyreg/registration/features.hpp"
 
 #include <algorithm>
@@ -15,7 +16,6 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
-#include <unordered_map>
 
 namespace easyreg {
 namespace {
@@ -105,6 +105,9 @@ thread_local std::vector<std::pair<std::uint32_t, float>> RadiusGrid::hits_;
 
 struct PairFeatures {
     float f1 = 0, f2 = 0, f3 = 0;
+    /// (q, p) has the same features as (p, q) — unless neither order swaps: equal |cos|
+    /// (parallel normals on a plane, say), where PCL's result depends on the order.
+    bool order_independent = true;
 };
 
 // PCL swaps the pair when acosf(|a1|) > acosf(|a2|). acos is decreasing with slope ≤ −1, so
@@ -119,15 +122,16 @@ bool swaps(float angle1, float angle2) {
 }
 
 // pcl::computePairFeatures, operation for operation (4-vectors with w = 0, so the dot products
-// round as PCL's SIMD ones do, and its float-acos order test, see swaps()): the Darboux frame sits on the
-// point whose normal makes the larger angle with the line to the other, so a pair's features
-// do not depend on its order.
+// round as PCL's SIMD ones do; its float-acos order test, see swaps()): the Darboux frame sits
+// on the point whose normal makes the larger angle with the line to the other, so a pair's
+// features rarely depend on its order (order_independent).
 bool pair_features(const Vec4f& p1, const Vec4f& n1, const Vec4f& p2, const Vec4f& n2, PairFeatures& f) {
     Vec4f d = p2 - p1;
     d[3] = 0.0f;
     const float dist = d.norm();
     if (dist == 0.0f) return false;
     const float angle1 = n1.dot(d) / dist, angle2 = n2.dot(d) / dist;
+    f.order_independent = swaps(angle1, angle2) || swaps(angle2, angle1);
     Vec4f u = n1, other = n2;
     if (swaps(angle1, angle2)) {
         u = n2;
@@ -155,26 +159,19 @@ int bin_of(double normalised) {  // normalised ∈ [0, 1]
 
 using Spfh = std::array<float, 3 * kBins>;
 
-// A pair's three bins packed in 16 bits (11³ < 2¹⁶).
-std::uint16_t pair_bins(const Vec4f& p1, const Vec4f& n1, const Vec4f& p2, const Vec4f& n2) {
+struct PairBins {
+    std::uint16_t bins = 0;  ///< the three bins packed in 16 bits (11³ < 2¹⁶)
+    bool order_independent = true;
+};
+
+PairBins pair_bins(const Vec4f& p1, const Vec4f& n1, const Vec4f& p2, const Vec4f& n2) {
     PairFeatures f;
     // PCL reports degenerate pairs as all-zero features and its FPFH bins them anyway.
-    if (!pair_features(p1, n1, p2, n2, f)) f = PairFeatures{};
+    if (!pair_features(p1, n1, p2, n2, f)) f.f1 = f.f2 = f.f3 = 0.0f;
     const int b1 = bin_of((f.f1 + M_PI) * (1.0f / (2.0f * static_cast<float>(M_PI))));
     const int b2 = bin_of((f.f2 + 1.0) * 0.5);
     const int b3 = bin_of((f.f3 + 1.0) * 0.5);
-    return static_cast<std::uint16_t>((b1 * kBins + b2) * kBins + b3);
-}
-
-// pair_features gives (p, q) and (q, p) the same features unless neither order swaps: equal
-// |cos| (parallel normals on a plane, say), where PCL's result depends on the order.
-bool order_independent(const Vec4f& p1, const Vec4f& n1, const Vec4f& p2, const Vec4f& n2) {
-    Vec4f d = p2 - p1;
-    d[3] = 0.0f;
-    const float dist = d.norm();
-    if (dist == 0.0f) return true;
-    const float angle1 = n1.dot(d) / dist, angle2 = n2.dot(d) / dist;
-    return swaps(angle1, angle2) || swaps(angle2, angle1);
+    return {static_cast<std::uint16_t>((b1 * kBins + b2) * kBins + b3), f.order_independent};
 }
 
 struct Neighbourhood {
@@ -237,7 +234,7 @@ std::vector<Fpfh> fpfh_descriptors(const PointCloud& cloud, const std::vector<in
     for (std::ptrdiff_t s = 0; s < spfh_count; ++s)
         if (nbhd[spfh_points[s]].index.empty()) find(spfh_points[s]);
 
-    // Each pair's features once: they rarely depend on its order (order_independent), so the
+    // Each pair's features once: they rarely depend on its order (PairFeatures), so the
     // pair (p, q) with p < q is computed by p and also written into q's slot for p. A
     // neighbour without an SPFH of its own never computes, so p does it whichever is smaller.
     for (std::uint32_t p : spfh_points) nbhd[p].bins.assign(nbhd[p].index.size(), 0);
@@ -248,13 +245,13 @@ std::vector<Fpfh> fpfh_descriptors(const PointCloud& cloud, const std::vector<in
         for (std::size_t k = 0; k < np.index.size(); ++k) {
             const std::uint32_t q = np.index[k];
             if (q == p || (q < p && row[q] >= 0)) continue;
-            np.bins[k] = pair_bins(pts4[p], nrm4[p], pts4[q], nrm4[q]);
+            const PairBins pq = pair_bins(pts4[p], nrm4[p], pts4[q], nrm4[q]);
+            np.bins[k] = pq.bins;
             if (row[q] < 0) continue;
             Neighbourhood& nq = nbhd[q];  // q > p: only p's thread writes q's slot for p
             const auto it = std::lower_bound(nq.index.begin(), nq.index.end(), p);
-            nq.bins[it - nq.index.begin()] = order_independent(pts4[p], nrm4[p], pts4[q], nrm4[q])
-                                                 ? np.bins[k]
-                                                 : pair_bins(pts4[q], nrm4[q], pts4[p], nrm4[p]);
+            nq.bins[it - nq.index.begin()] =
+                pq.order_independent ? pq.bins : pair_bins(pts4[q], nrm4[q], pts4[p], nrm4[p]).bins;
         }
     }
     std::vector<Spfh> spfh(spfh_points.size());

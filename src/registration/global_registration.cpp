@@ -26,10 +26,8 @@ double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Curvature relative to the cloud's own median, squashed to [0, 1).
-std::vector<double> relative_curvature(const FeatureCloud& f) {
-    std::vector<double> k;
-    for (int i : f.keypoints) k.push_back(f.curvature[i]);
+// Curvature relative to the set's own median, squashed to [0, 1).
+std::vector<double> relative_curvature(std::vector<double> k) {
     const double med = k.empty() ? 1.0 : std::max(median(k), 1e-9);
     for (double& x : k) x = x / (x + med);
     return k;
@@ -89,7 +87,9 @@ GlobalRegistration::GlobalRegistration(const PointCloud& model, GlobalRegistrati
         impl_->refinement_source.points.push_back(m.cloud.points[i]);
         impl_->refinement_source.normals.push_back(m.cloud.normals[i]);
     }
-    impl_->model_relative_curvature = relative_curvature(m);
+    std::vector<double> model_k;
+    for (int i : m.keypoints) model_k.push_back(m.curvature[i]);
+    impl_->model_relative_curvature = relative_curvature(std::move(model_k));
     // Approximate search (FLANN's eps): a near-best descriptor is as good a vote as the best,
     // and exact search in 33 dimensions costs several times more.
     impl_->model_descriptor_tree.setEpsilon(params_.matching.search_epsilon);
@@ -135,20 +135,29 @@ Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
     const auto n = static_cast<std::ptrdiff_t>(knn.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (std::ptrdiff_t s = 0; s < n; ++s) knn[s] = search(scene.descriptors[s]);
+    std::vector<std::size_t> all(knn.size());
+    std::iota(all.begin(), all.end(), 0);
     std::vector<const Knn*> of(knn.size());
     for (std::size_t s = 0; s < knn.size(); ++s) of[s] = &knn[s];
-    return match_with(scene, of);
+    return match_with(scene, all, of);
 }
 
-Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const std::vector<const Knn*>& knn_of) const {
+Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const std::vector<std::size_t>& subset,
+                                               const std::vector<const Knn*>& knn_of) const {
     const auto& mp = params_.matching;
     const FeatureCloud& model = impl_->model;
     Correspondences out;
-    if (scene.descriptors.empty()) return out;
-    const auto scene_desc = detail::to_pcl_fpfh(scene.descriptors);
+    if (subset.empty()) return out;
+    // Scene keypoints are numbered within the subset (s), as if it were the whole scene.
     pcl::KdTreeFLANN<pcl::FPFHSignature33> scene_tree;
-    if (mp.mutual) scene_tree.setInputCloud(scene_desc);
-    const auto scene_k = relative_curvature(scene);
+    std::vector<double> scene_k;
+    std::vector<Fpfh> subset_desc;
+    for (std::size_t i : subset) {
+        scene_k.push_back(scene.curvature[scene.keypoints[i]]);
+        if (mp.mutual) subset_desc.push_back(scene.descriptors[i]);
+    }
+    scene_k = relative_curvature(std::move(scene_k));
+    if (mp.mutual) scene_tree.setInputCloud(detail::to_pcl_fpfh(subset_desc));
 
     struct Candidate {
         int m, s;
@@ -157,7 +166,7 @@ Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const 
     std::vector<Candidate> cands;
     std::vector<int> idx1(1);
     std::vector<float> d21(1);
-    for (int s = 0; s < static_cast<int>(scene.descriptors.size()); ++s) {
+    for (int s = 0; s < static_cast<int>(subset.size()); ++s) {
         const Knn& nn = *knn_of[s];
         const int found = nn.found;
         const auto& idx = nn.idx;
@@ -193,7 +202,7 @@ Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const 
         const auto& cd = cands[c];
         if (!seen.emplace(model.keypoints[cd.m], cd.s).second) continue;
         out.model.push_back(model.cloud.points[model.keypoints[cd.m]]);
-        out.scene.push_back(scene.cloud.points[scene.keypoints[cd.s]]);
+        out.scene.push_back(scene.cloud.points[scene.keypoints[subset[cd.s]]]);
         out.weight.push_back(w);
         out.keypoints.emplace_back(cd.m, cd.s);
     }
@@ -498,17 +507,11 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
         r.timings.total_ms = ms_since(t_start);
         return r;
     };
-    FeatureCloud scene;
-    scene.cloud = ctx.features.cloud;  // shared geometry (copied: match_with() reads it by index)
-    scene.curvature = ctx.features.curvature;
+    const std::vector<std::size_t> subset = attempt_keypoints(ctx, attempt_index);
     std::vector<const Knn*> knn;
-    for (std::size_t i : attempt_keypoints(ctx, attempt_index)) {
-        scene.keypoints.push_back(ctx.features.keypoints[i]);
-        scene.descriptors.push_back(ctx.features.descriptors[i]);
-        knn.push_back(&*ctx.knn[i]);  // searched by register_scene before the attempt ran
-    }
+    for (std::size_t i : subset) knn.push_back(&*ctx.knn[i]);  // searched before the attempt ran
     auto t0 = Clock::now();
-    const Correspondences c = match_with(scene, knn);
+    const Correspondences c = match_with(ctx.features, subset, knn);
     r.timings.matching_ms = ms_since(t0) + knn_ms;
     r.correspondences = static_cast<int>(c.model.size());
 

@@ -170,7 +170,10 @@ private:
     struct Knn;
     struct KnnSearch;
     [[nodiscard]] int knn_count() const;
-    [[nodiscard]] Correspondences match_with(const FeatureCloud& scene, const std::vector<const Knn*>& knn) const;
+    /// Matching of the scene keypoints `subset` (indices into scene.keypoints), whose nearest
+    /// model descriptors `knn` holds in the same order.
+    [[nodiscard]] Correspondences match_with(const FeatureCloud& scene, const std::vector<std::size_t>& subset,
+                                             const std::vector<const Knn*>& knn) const;
     /// The pooled keypoints (indices into the scene's) attempt `attempt_index` matches.
     [[nodiscard]] std::vector<std::size_t> attempt_keypoints(const SceneContext& scene, int attempt_index) const;
     /// `knn_ms`: the descriptor searches done for this attempt before it ran (its matching time).

@@ -1,7 +1,8 @@
 #pragma once
-// Maximum clique of an undirected graph: exact branch and bound (greedy-colouring bound,
-// degeneracy ordering) within a time budget, never an unbounded search. When the budget runs
-// out the best clique found so far (at least the greedy one) is returned and flagged.
+// Maximum clique of an undirected graph: exact bitset branch and bound (BBMC: greedy-colouring
+// bound, degeneracy ordering) within a node and a time budget, never an unbounded search. When
+// a budget runs out the best clique found so far (at least the greedy one) is returned and
+// flagged.
 #include <cstdint>
 #include <vector>
 
