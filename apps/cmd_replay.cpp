@@ -2,13 +2,16 @@
 // `serve` runs; a recording made by `serve --record` replays to the served poses.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <iostream>
+#include <thread>
 
 #include "cli_common.hpp"
 #include "igtl_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/net/log_sink.hpp"
+#include "easyreg/net/server.hpp"
 #include "easyreg/net/session_config.hpp"
 #include "easyreg/session/poses_sink.hpp"
 #include "easyreg/io/hl2ss_files.hpp"
@@ -25,14 +28,44 @@ struct ReplayArgs {
     std::vector<double> roi;
     bool realtime = false, all_frames = false;
     IgtlArgs igtl;
+    int port = -1;  ///< viewers (display apps) on our protocol
+    std::string bind = "127.0.0.1", token;
+    double wait_for_viewer_s = 0.0;
 };
+
+/// `--port`: the protocol port for viewers only; the recording is the frame source.
+std::unique_ptr<net::Server> start_viewer_server(const ReplayArgs& a, net::SessionConfig config, session::SessionCore& core,
+                                                 const PointCloud& model) {
+    if (a.port < 0) return nullptr;
+    net::ServerConfig& sc = config.server;
+    sc.bind = a.bind;
+    sc.port = a.port;
+    sc.token = a.token;
+    sc.accept_headsets = false;
+    sc.frame_source = "a replay of " + std::filesystem::path(a.recording).filename().string();
+    sc.model_name = std::filesystem::path(a.model).filename().string();
+    sc.model_points = static_cast<std::uint32_t>(model.size());
+    std::unique_ptr<net::Server> server;
+    try {
+        server = std::make_unique<net::Server>(sc, core);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
+    server->start();
+    spdlog::info("viewers on {}:{}{}", a.bind, server->port(), a.token.empty() ? "" : " (token required)");
+    // A viewer that connects late misses the start: let it say HELLO first when asked to.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(a.wait_for_viewer_s);
+    while (server->viewers_connected() == 0 && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return server;
+}
 
 int run_replay(const ReplayArgs& a) {
     net::SessionConfig config;
     if (!a.config.empty()) net::apply_config_file(a.config, config);
     if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
-    // Reviewing a recording in Slicer is watching it: paced by its own timestamps.
-    const bool paced = a.realtime || a.igtl.enabled();
+    // Reviewing a recording in Slicer or a display app is watching it: paced by its own timestamps.
+    const bool paced = a.realtime || a.igtl.enabled() || a.port >= 0;
     std::unique_ptr<session::FrameSource> source;
     std::shared_ptr<const CameraModel> camera;
     std::optional<Pose> T_rig_camera;
@@ -62,10 +95,12 @@ int run_replay(const ReplayArgs& a) {
     core.add_sink(report, {"report", 16});
     if (!a.poses.empty()) core.add_sink(std::make_shared<session::PosesJsonlSink>(a.poses), {"poses", 16});
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
+    const auto viewers = start_viewer_server(a, config, core, model);
 
     const auto t0 = std::chrono::steady_clock::now();
     core.run(*source);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (viewers) viewers->stop();
 
     if (ereg && ereg->damage().any()) spdlog::warn("{}: {}", a.recording, ereg->damage().describe());
     for (const auto& c : core.sink_counts())
@@ -107,6 +142,13 @@ void register_replay(CLI::App& app) {
                     "for an hl2ss recording (rm_depth_ahat.bin): the device's hl2ss calibration folder")
         ->check(CLI::ExistingDirectory);
     add_igtl_options(*cmd, args->igtl);
+    cmd->add_option("--port", args->port, "serve viewers (display apps, docs/protocol.md) on this TCP port; paces the "
+                                          "replay in real time")->check(CLI::Range(0, 65535));
+    cmd->add_option("--bind", args->bind, "with --port: address to listen on; beyond loopback a --token is required")
+        ->capture_default_str();
+    cmd->add_option("--token", args->token, "with --port: shared secret viewers must send in HELLO");
+    cmd->add_option("--wait-for-viewer", args->wait_for_viewer_s, "with --port: wait up to this long for a viewer before "
+                                                                  "the first frame")->check(CLI::NonNegativeNumber);
     cmd->callback([args] { run_guarded("replay", [&] { return run_replay(*args); }); });
 }
 

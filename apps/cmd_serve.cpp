@@ -45,8 +45,18 @@ bool wait_for_stop(double max_seconds) {
     return true;
 }
 
-/// `serve --hl2ss HOST`: the headset's stock hl2ss app as the source (docs/hl2ss.md).
-int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::RecordingSink* recorder) {
+/// `serve --hl2ss HOST`: the headset's stock hl2ss app as the source (docs/hl2ss.md); the
+/// protocol port serves viewers only (a display app on the headset).
+int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::RecordingSink* recorder,
+              net::ServerConfig sc) {
+    sc.accept_headsets = false;
+    sc.frame_source = "hl2ss at " + a.hl2ss + ":" + std::to_string(a.hl2ss_port);
+    std::unique_ptr<net::Server> viewers;
+    try {
+        viewers = std::make_unique<net::Server>(sc, core);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
     net::Hl2ssParams p;
     p.host = a.hl2ss;
     p.port = a.hl2ss_port;
@@ -63,11 +73,13 @@ int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::Rec
     }
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    viewers->start();
     std::thread processing([&] { core.run(source); });
-    spdlog::info("taking AHAT frames from hl2ss at {}:{}{}", a.hl2ss, a.hl2ss_port,
-                 a.record.empty() ? "" : ", recording to " + a.record);
+    spdlog::info("taking AHAT frames from hl2ss at {}:{}{}; viewers on {}:{}", a.hl2ss, a.hl2ss_port,
+                 a.record.empty() ? "" : ", recording to " + a.record, a.bind, viewers->port());
     wait_for_stop(a.max_seconds);
     spdlog::info("shutting down");
+    viewers->stop();
     source.stop();
     processing.join();
     const auto c = source.counts();
@@ -104,8 +116,6 @@ int run_serve(const ServeArgs& a) {
     }
 
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
-    if (!a.hl2ss.empty()) return run_hl2ss(a, core, recorder.get());
-
     net::ServerConfig& sc = config.server;
     sc.bind = a.bind;
     sc.port = a.port;
@@ -114,6 +124,8 @@ int run_serve(const ServeArgs& a) {
     sc.model_points = static_cast<std::uint32_t>(model.size());
     sc.camera_width = camera->width();
     sc.camera_height = camera->height();
+    sc.camera_is_bundled = a.camera.empty();
+    if (!a.hl2ss.empty()) return run_hl2ss(a, core, recorder.get(), sc);
     std::unique_ptr<net::Server> server;
     try {
         server = std::make_unique<net::Server>(sc, core);
@@ -154,7 +166,8 @@ void register_serve(CLI::App& app) {
     cmd->add_option("--model", args->model, "prepared model (PLY with normals) or a mesh (.stl .ply .obj), mm")
         ->required()->check(CLI::ExistingFile);
     cmd->add_option("--bind", args->bind, "address to listen on; beyond loopback a --token is required")->capture_default_str();
-    cmd->add_option("--port", args->port, "TCP port")->capture_default_str()->check(CLI::Range(0, 65535));
+    cmd->add_option("--port", args->port, "TCP port for headsets and viewers (with --hl2ss: viewers only)")
+        ->capture_default_str()->check(CLI::Range(0, 65535));
     cmd->add_option("--token", args->token, "shared secret the headset must send in HELLO");
     cmd->add_option("--camera", args->camera, "camera model (.npy table, .json, .ecam, .yaml); default: the bundled AHAT "
                                               "table (a headset's HELLO may send its own)")->check(CLI::ExistingFile);

@@ -14,6 +14,7 @@
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/io/recording.hpp"
+#include "easyreg/session/events_file.hpp"
 #include "easyreg/sim/hl2ss_emulator.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/simulator.hpp"
@@ -31,6 +32,7 @@ struct SimulateArgs {
     long long seed = -1;
     // --connect: play the headset to a server instead of writing a recording
     std::string connect, token, json;
+    std::string user_inputs;  ///< with -o: the simulated user's region and tool points (events file)
     int repeat = 1;
     int tool_points = 100;
     bool no_roi = false, no_tool_points = false, no_camera = false;
@@ -55,11 +57,34 @@ int run_serve_hl2ss(const SimulateArgs& a, const TriangleMesh& mesh, const Camer
     return kOk;
 }
 
+/// What the simulated user does (region, tool points), for --connect and --user-inputs alike.
+net::SimulatedHeadsetOptions user_options(const SimulateArgs& a) {
+    net::SimulatedHeadsetOptions o;
+    o.send_roi = !a.no_roi;
+    o.send_tool_points = !a.no_tool_points;
+    o.tool_points = a.tool_points;
+    return o;
+}
+
+/// `-o REC --user-inputs FILE`: what `--connect` would send before the frames, in the events
+/// file's format, so another client (the C# library's tests) can play the recording to a
+/// server exactly as the simulated headset does.
+void write_user_inputs(const SimulateArgs& a, const sim::Simulator& simulator, const TriangleMesh& mesh,
+                       const CameraModel& camera) {
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const auto inputs = net::simulated_user_inputs(simulator, simulator.render(0), model, camera, user_options(a));
+    write_file_atomically(a.user_inputs, [&](std::ostream& os) {
+        if (inputs.roi) os << nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.roi)}}.dump() << "\n";
+        if (inputs.tool_points)
+            os << nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.tool_points)}}.dump() << "\n";
+    });
+}
+
 int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::shared_ptr<const CameraModel> camera,
                          const sim::Scenario& scenario) {
     const auto colon = a.connect.rfind(':');
     if (colon == std::string::npos || colon == 0) throw UsageError("--connect takes HOST:PORT, not '" + a.connect + "'");
-    net::SimulatedHeadsetOptions o;
+    net::SimulatedHeadsetOptions o = user_options(a);
     o.host = a.connect.substr(0, colon);
     try {
         o.port = std::stoi(a.connect.substr(colon + 1));
@@ -68,10 +93,7 @@ int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::s
     }
     o.token = a.token;
     o.repeat = a.repeat;
-    o.send_roi = !a.no_roi;
-    o.send_tool_points = !a.no_tool_points;
     o.send_camera = !a.no_camera;
-    o.tool_points = a.tool_points;
     const PointCloud model = prepare_model_from_mesh(mesh).cloud;
     const sim::Simulator simulator(mesh, *camera, scenario);
     const bool tty = isatty(STDERR_FILENO);
@@ -141,6 +163,7 @@ int run_simulate(const SimulateArgs& a) {
         if (tty) std::cerr << "\n";
         writer.close();
     });
+    if (!a.user_inputs.empty()) write_user_inputs(a, simulator, mesh, *camera);
     std::cout << "wrote " << a.output << ": " << scenario.frames << " frames at " << scenario.fps
               << " Hz (" << scenario.frames / scenario.fps << " s), seed " << scenario.seed
               << ", ground truth T_camera_model in every frame\n";
@@ -159,6 +182,8 @@ void register_simulate(CLI::App& app) {
     cmd->add_option("--scenario", args->scenario, "scenario JSON (docs/simulator.md); default: "
                     "static on a table, 500 mm away, 45 Hz")->check(CLI::ExistingFile);
     cmd->add_option("-o,--output", args->output, "output recording .ereg");
+    cmd->add_option("--user-inputs", args->user_inputs, "with -o: also write the region and tool points --connect would "
+                                                       "send, as an events file (docs/recording.md)");
     cmd->add_option("--connect", args->connect, "HOST:PORT: play the headset to a running `easyreg serve` in real time "
                                                 "and report the poses against ground truth");
     cmd->add_option("--token", args->token, "with --connect: the server's token");

@@ -133,6 +133,7 @@ target_compile_options(easyreg_session PRIVATE ${EASYREG_WARNINGS})
 add_library(easyreg_net STATIC
   net/client.cpp
   net/headset_sink.cpp
+  net/viewer_sink.cpp
   net/hl2ss_source.cpp
   net/hl2ss_wire.cpp
   net/log_sink.cpp

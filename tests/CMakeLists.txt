@@ -22,7 +22,8 @@ add_executable(easyreg_tests
   test_tracking.cpp
   test_protocol.cpp
   test_server.cpp
-  test_session.cpp)
+  test_session.cpp
+  test_viewers.cpp)
 target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -160,6 +160,28 @@ TEST(Protocol, EveryOtherMessageRoundTrips) {
     EXPECT_EQ(std::get<Welcome>(round_trip(Welcome{"easyreg", "spine.ply", 5000})).model_points, 5000u);
 }
 
+TEST(Protocol, ViewerRoleIsBitTwoOfHelloAndBitZeroOfWelcome) {
+    Hello h;
+    h.device = "display";
+    h.viewer = true;
+    const auto bytes = encode(h, 7);
+    ASSERT_EQ(bytes.size(), kHeaderBytes + 7 + 7);  // three strings, then the flags byte
+    EXPECT_EQ(bytes.back(), 0x04);
+    EXPECT_TRUE(std::get<Hello>(round_trip(h)).viewer);
+    EXPECT_FALSE(std::get<Hello>(round_trip(Hello{})).viewer);
+    // A viewer streams no frames: a camera or T_rig_camera with the viewer bit is a client bug.
+    Hello bad = h;
+    bad.T_rig_camera = some_pose();
+    auto wire = encode(bad, 7);
+    EXPECT_EQ(decode_error(wire), ErrorCode::malformed);
+
+    Welcome w{"easyreg", "spine.ply", 5000, true};
+    const auto wb = encode(w, 7);
+    EXPECT_EQ(wb[kHeaderBytes + 2], 0x01);  // the u16 after the version, formerly reserved
+    EXPECT_TRUE(std::get<Welcome>(round_trip(w)).viewer);
+    EXPECT_FALSE(std::get<Welcome>(round_trip(Welcome{"easyreg", "spine.ply", 5000, false})).viewer);
+}
+
 TEST(Protocol, HeaderIsRefusedBeforeThePayloadArrives) {
     EXPECT_EQ(decode_error(header("EZRX", 1, 2, 10)), ErrorCode::bad_magic);
     EXPECT_EQ(decode_error(header("EZRG", 2, 2, 10)), ErrorCode::unsupported_version);

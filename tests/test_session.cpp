@@ -264,7 +264,7 @@ TEST(EventsFile, EveryEventRoundTripsAndUnknownKeysAreRefused) {
     tp.frame = RegionFrame::world;
     Pose T = Pose::Identity();
     T.translation() = Vec3(1, 2, 3);
-    const std::vector<SessionEvent> events = {SessionStart{nullptr, T}, RoiMessage{SphereRegion{Vec3(1, 2, 3), 40}, RegionFrame::world},
+    const std::vector<SessionEvent> events = {SessionStart{nullptr, T, "", ""}, RoiMessage{SphereRegion{Vec3(1, 2, 3), 40}, RegionFrame::world},
                                               RoiMessage{BoxRegion{T, Vec3(10, 20, 30)}, RegionFrame::camera}, tp,
                                               CommandMessage{Command::resume}};
     for (const auto& e : events) {

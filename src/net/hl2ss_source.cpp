@@ -189,7 +189,7 @@ void Hl2ssSource::stream_loop() {
         std::lock_guard lock(mutex_);
         // The device's own table and camera-on-rig transform, once: a reconnect continues the
         // same session (the world frame is the app's, which survives a dropped link).
-        queue_.emplace_back(session::SourceEvent{session::SessionStart{calibration_.camera, calibration_.T_rig_camera}, 1});
+        queue_.emplace_back(session::SourceEvent{session::SessionStart{calibration_.camera, calibration_.T_rig_camera, "headset", ""}, 1});
     }
     double backoff_s = 0.5;
     while (!stopping_) {

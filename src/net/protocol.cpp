@@ -12,6 +12,8 @@ namespace {
 constexpr std::uint8_t kMagic[4] = {'E', 'Z', 'R', 'G'};
 constexpr std::uint8_t kHelloHasCamera = 1u << 0;
 constexpr std::uint8_t kHelloHasRigCamera = 1u << 1;
+constexpr std::uint8_t kHelloViewer = 1u << 2;
+constexpr std::uint16_t kWelcomeViewer = 1u << 0;
 constexpr std::uint8_t kFrameHasRigPose = 1u << 0;
 constexpr std::uint32_t kMaxCameraBlock = 4u * 1024 * 1024;
 constexpr std::size_t kFrameFixedBytes = 24 + 96;
@@ -75,7 +77,8 @@ void write(ByteWriter& w, const Hello& m) {
     put_string(w, m.token);
     put_string(w, m.device);
     put_string(w, m.app);
-    w.put(static_cast<std::uint8_t>((m.camera ? kHelloHasCamera : 0) | (m.T_rig_camera ? kHelloHasRigCamera : 0)));
+    w.put(static_cast<std::uint8_t>((m.camera ? kHelloHasCamera : 0) | (m.T_rig_camera ? kHelloHasRigCamera : 0) |
+                                    (m.viewer ? kHelloViewer : 0)));
     if (m.camera) {
         const auto block = serialize_camera(*m.camera);
         w.put(static_cast<std::uint32_t>(block.size()));
@@ -126,7 +129,7 @@ void write(ByteWriter& w, const Ping& m) { w.put(m.client_ticks); }
 
 void write(ByteWriter& w, const Welcome& m) {
     w.put(kProtocolVersion);
-    w.put(std::uint16_t{0});
+    w.put(static_cast<std::uint16_t>(m.viewer ? kWelcomeViewer : 0));
     put_string(w, m.server);
     put_string(w, m.model);
     w.put(m.model_points);
@@ -172,7 +175,11 @@ Hello read_hello(ByteReader& r) {
     m.device = get_string(r, "HELLO device");
     m.app = get_string(r, "HELLO app");
     const auto flags = r.get<std::uint8_t>("HELLO flags");
-    if (flags & ~(kHelloHasCamera | kHelloHasRigCamera)) malformed("HELLO flags has unknown bits");
+    if (flags & ~(kHelloHasCamera | kHelloHasRigCamera | kHelloViewer)) malformed("HELLO flags has unknown bits");
+    m.viewer = (flags & kHelloViewer) != 0;
+    // A viewer streams no frames, so a camera or T_rig_camera from it is a client bug.
+    if (m.viewer && (flags & (kHelloHasCamera | kHelloHasRigCamera)))
+        malformed("HELLO: a viewer (flags bit 2) sends no camera block and no T_rig_camera");
     if (flags & kHelloHasCamera) {
         const auto n = r.get<std::uint32_t>("HELLO camera block length");
         if (n > kMaxCameraBlock || n > r.remaining()) malformed("HELLO camera block length " + std::to_string(n) + " exceeds the message");
@@ -283,7 +290,7 @@ Welcome read_welcome(ByteReader& r) {
     Welcome m;
     const auto version = r.get<std::uint16_t>("WELCOME version");
     if (version != kProtocolVersion) throw ProtocolError(ErrorCode::unsupported_version, "WELCOME: server speaks version " + std::to_string(version));
-    r.get<std::uint16_t>("WELCOME reserved");
+    m.viewer = (r.get<std::uint16_t>("WELCOME flags") & kWelcomeViewer) != 0;
     m.server = get_string(r, "WELCOME server");
     m.model = get_string(r, "WELCOME model");
     m.model_points = r.get<std::uint32_t>("WELCOME model points");

@@ -18,6 +18,7 @@
 #include "easyreg/core/ticks.hpp"
 
 #include "easyreg/net/headset_sink.hpp"
+#include "easyreg/net/viewer_sink.hpp"
 #include "easyreg/net/socket.hpp"
 
 namespace easyreg::net {
@@ -43,6 +44,7 @@ struct Session {
     std::uint32_t send_sequence = 0;
     StreamDecoder decoder;
     bool hello_done = false;
+    bool viewer = false;  // a display-only connection (HELLO flags bit 2)
     int frame_width = 0, frame_height = 0;  // the camera this session's frames must match
     Clock::time_point connected = Clock::now(), last_rx = Clock::now();
     Clock::time_point message_started = Clock::now();  // first byte of the message in progress
@@ -78,6 +80,7 @@ struct Server::Impl : session::FrameSource {
     std::mutex stop_mutex;
 
     std::shared_ptr<Session> session;  // network thread; read by processing under session_mutex
+    std::vector<std::shared_ptr<Session>> viewers;  // likewise; read by the viewer sink
     mutable std::mutex session_mutex;
     std::uint64_t next_session_id = 1;
 
@@ -116,6 +119,11 @@ struct Server::Impl : session::FrameSource {
         return session;
     }
 
+    std::vector<std::shared_ptr<Session>> current_viewers() const {
+        std::lock_guard lock(session_mutex);
+        return viewers;
+    }
+
     void wake() {
         const char c = 1;
         [[maybe_unused]] auto n = ::write(wake_pipe[1], &c, 1);
@@ -151,12 +159,13 @@ struct Server::Impl : session::FrameSource {
                 session.reset();
                 was_session = true;
             }
+            viewers.erase(std::remove(viewers.begin(), viewers.end(), s), viewers.end());
         }
         pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
         linger_close(*s);
         if (was_session) enqueue(SourceEvent{session::SessionEnd{}, s->id});
         if (was_session) spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
-        else spdlog::info("connection {} ({}) closed: {}", s->id, s->peer, why);
+        else spdlog::info("{} {} ({}) closed: {}", s->viewer ? "viewer" : "connection", s->id, s->peer, why);
     }
 
     void fail(const std::shared_ptr<Session>& s, ErrorCode code, const std::string& text) {
@@ -200,6 +209,10 @@ struct Server::Impl : session::FrameSource {
     void handle_hello(const std::shared_ptr<Session>& s, Hello&& h) {
         if (!config.token.empty() && !detail::constant_time_equal(h.token, config.token))
             throw ProtocolError(ErrorCode::auth_failed, "wrong or missing token");
+        if (h.viewer) return accept_viewer(s, h);
+        if (!config.accept_headsets)
+            throw ProtocolError(ErrorCode::unexpected_message, "this server takes its frames from " + config.frame_source +
+                                                                   ": connect as a viewer (HELLO flags bit 2)");
         if (!h.camera && !config.server_has_camera)
             throw ProtocolError(ErrorCode::no_camera, "the server has no camera model (serve --camera) and HELLO carried none");
         if (current_session()) throw ProtocolError(ErrorCode::busy, "another headset session is active");
@@ -218,9 +231,52 @@ struct Server::Impl : session::FrameSource {
         }
         spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, h.device, h.app,
                      h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
+        SessionStart start{h.camera, h.T_rig_camera, h.camera ? "headset" : config.camera_is_bundled ? "bundled" : "server", ""};
+        if (!h.camera && config.camera_is_bundled) {
+            // Every HoloLens 2 has its own unit-ray table: another device's bends every ray a
+            // little, which no quality gate notices (the surface is still smooth, only wrong).
+            start.camera_warning = "HELLO carried no camera table, so the server un-projects this headset's depth with the "
+                                   "bundled AHAT table of another HoloLens 2; every device's table differs, which biases "
+                                   "positions. Send the device's table in HELLO, or start serve with --camera.";
+            spdlog::warn("session {}: {}", s->id, start.camera_warning);
+        }
         // WELCOME first: nothing about the session (its first STATUS) may reach the headset before it.
-        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points}, send_timeout());
-        enqueue(SourceEvent{SessionStart{h.camera, h.T_rig_camera}, s->id});
+        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points, false}, send_timeout());
+        enqueue(SourceEvent{std::move(start), s->id});
+    }
+
+    /// A display-only connection: it takes no session slot, only a viewer's.
+    void accept_viewer(const std::shared_ptr<Session>& s, const Hello& h) {
+        {
+            std::lock_guard lock(session_mutex);
+            if (viewers.size() >= config.max_viewers)
+                throw ProtocolError(ErrorCode::busy, std::to_string(viewers.size()) + " viewers are connected already (server.max_viewers)");
+            viewers.push_back(s);
+        }
+        s->hello_done = true;
+        s->viewer = true;
+        s->last_rx = Clock::now();
+        pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
+        {
+            std::lock_guard lock(stats_mutex);
+            ++stats.viewers;
+        }
+        spdlog::info("viewer {} ({}): HELLO from '{}' / '{}'", s->id, s->peer, h.device, h.app);
+        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points, true}, send_timeout());
+    }
+
+    /// A viewer's message: it may steer the session (region, commands) but sends no frames.
+    void handle_viewer(Session& s, Message&& m, MessageType type) {
+        switch (type) {
+            case MessageType::roi: return core.submit(std::get<RoiMessage>(std::move(m)));
+            case MessageType::command: return core.submit(std::get<CommandMessage>(m));
+            case MessageType::ping:
+                send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, send_timeout());
+                return;
+            default:
+                throw ProtocolError(ErrorCode::unexpected_message,
+                                    std::string("a viewer may send ROI, COMMAND and PING, not ") + message_type_name(type));
+        }
     }
 
     void handle(const std::shared_ptr<Session>& sp, Message&& m) {
@@ -230,6 +286,7 @@ struct Server::Impl : session::FrameSource {
             throw ProtocolError(ErrorCode::unexpected_message, "a second HELLO in one session");
         if (!s.hello_done && type != MessageType::hello)
             throw ProtocolError(ErrorCode::unexpected_message, std::string(message_type_name(type)) + " before HELLO");
+        if (s.viewer) return handle_viewer(s, std::move(m), type);
         switch (type) {
             case MessageType::hello: return handle_hello(sp, std::get<Hello>(std::move(m)));
             case MessageType::frame: {
@@ -351,6 +408,7 @@ struct Server::Impl : session::FrameSource {
         while (!stopping) {
             std::vector<std::shared_ptr<Session>> conns = pending;
             if (auto s = current_session()) conns.push_back(s);
+            for (auto& v : current_viewers()) conns.push_back(std::move(v));
             std::vector<pollfd> fds = {{listener.get(), POLLIN, 0}, {wake_pipe[0], POLLIN, 0}};
             for (const auto& c : conns) fds.push_back({c->fd.get(), POLLIN, 0});
             const std::size_t first_lingering = fds.size();
@@ -379,7 +437,9 @@ struct Server::Impl : session::FrameSource {
         }
         for (const auto& c : pending) linger_close(*c);
         pending.clear();
-        if (auto s = current_session()) {
+        auto closing = current_viewers();
+        if (auto s = current_session()) closing.push_back(s);
+        for (const auto& s : closing) {
             send_message(*s, ErrorMessage{ErrorCode::shutting_down, "the server is shutting down"},
                          std::chrono::milliseconds(200));
             close_connection(s, "server shutting down");
@@ -397,6 +457,13 @@ struct Server::Impl : session::FrameSource {
     void send_to(std::uint64_t session_id, const Message& m) {
         auto s = current_session();
         if (s && s->id == session_id && s->hello_done) send_message(*s, m, send_timeout());
+    }
+
+    /// One encoding per message for every viewer; one that stops reading is dropped after the
+    /// send timeout (the network thread closes it).
+    void send_to_viewers(const Message& m) {
+        const auto vs = current_viewers();
+        for (const auto& v : vs) send_message(*v, m, send_timeout());
     }
 
     void processing_loop() {
@@ -419,8 +486,12 @@ Server::Server(ServerConfig config, session::SessionCore& core)
     // Last, so a server that failed to start leaves no sink behind in the core. A few POSEs
     // may wait for a slow link; beyond that the oldest unsent go (they would be stale).
     Impl* impl = impl_.get();
-    core.add_sink(std::make_shared<HeadsetSink>([impl](std::uint64_t id, const Message& m) { impl->send_to(id, m); }),
-                  {"headset", 8});
+    if (c.accept_headsets)
+        core.add_sink(std::make_shared<HeadsetSink>([impl](std::uint64_t id, const Message& m) { impl->send_to(id, m); }),
+                      {"headset", 8});
+    // Deeper than the headset's queue, so a viewer on a healthy link sees every POSE the
+    // headset sees, even through the catch-up burst after a registration.
+    core.add_sink(std::make_shared<ViewerSink>([impl](const Message& m) { impl->send_to_viewers(m); }), {"viewers", 32});
 }
 
 Server::~Server() {
@@ -435,7 +506,7 @@ void Server::start() {
     std::lock_guard lock(impl_->stop_mutex);
     if (impl_->started) return;
     impl_->started = true;
-    impl_->processing_thread = std::thread([this] { impl_->processing_loop(); });
+    if (impl_->config.accept_headsets) impl_->processing_thread = std::thread([this] { impl_->processing_loop(); });
     impl_->network_thread = std::thread([this] { impl_->network_loop(); });
 }
 
@@ -446,6 +517,8 @@ void Server::stop() {
     if (impl_->network_thread.joinable()) impl_->network_thread.join();
     if (impl_->processing_thread.joinable()) impl_->processing_thread.join();
 }
+
+std::size_t Server::viewers_connected() const { return impl_->current_viewers().size(); }
 
 ServerStats Server::stats() const {
     ServerStats s;

@@ -50,6 +50,7 @@ void read_server(StrictObject s, ServerConfig& c) {
     s.optional("stall_timeout_s", c.stall_timeout_s);
     s.optional("send_timeout_s", c.send_timeout_s);
     s.optional("queue_frames", c.queue_frames);
+    s.optional("max_viewers", c.max_viewers);
     s.optional("status_interval_s", c.status_interval_s);
     s.finish();
 }
@@ -71,6 +72,7 @@ void apply_config_file(const std::string& path, SessionConfig& c) {
         if (c.pipeline.tracking_pixel_stride < 1 || c.pipeline.registration_pixel_stride < 1)
             throw std::invalid_argument("pixel strides must be at least 1");
         if (c.server.queue_frames < 1) throw std::invalid_argument("server.queue_frames must be at least 1");
+        if (c.server.max_viewers > 64) throw std::invalid_argument("server.max_viewers must be at most 64");
         if (!(c.server.status_interval_s >= 0.05)) throw std::invalid_argument("server.status_interval_s must be at least 0.05");
     } catch (const json::exception& e) {
         throw InputError(path + ": " + e.what());

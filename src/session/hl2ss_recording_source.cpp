@@ -10,7 +10,7 @@ SourceBatch Hl2ssRecordingSource::take(std::chrono::milliseconds) {
     SourceBatch b;
     if (!started_) {  // the device's own table and camera-on-rig transform
         started_ = true;
-        b.items.emplace_back(SourceEvent{SessionStart{calibration_.camera, calibration_.T_rig_camera}, 1});
+        b.items.emplace_back(SourceEvent{SessionStart{calibration_.camera, calibration_.T_rig_camera, "headset", ""}, 1});
     }
     auto packet = reader_.next();
     if (!packet) {

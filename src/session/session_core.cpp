@@ -37,6 +37,26 @@ void SessionCore::report(StatusEvent event, std::uint64_t connection) {
     reported_.emplace_back(std::move(event), connection);
 }
 
+void SessionCore::submit(SessionEvent event) {
+    std::lock_guard lock(submitted_mutex_);
+    submitted_.push_back(std::move(event));
+}
+
+void SessionCore::apply_submitted() {
+    std::vector<SessionEvent> submitted;
+    {
+        std::lock_guard lock(submitted_mutex_);
+        submitted.swap(submitted_);
+    }
+    for (auto& e : submitted) {
+        try {
+            apply(SourceEvent{std::move(e), connection_});
+        } catch (const std::exception& ex) {
+            emit_status(SessionError{ex.what()}, connection_);
+        }
+    }
+}
+
 void SessionCore::drain_sinks() {
     // What sinks report while they empty their queues (a recording that fails at the end) is
     // delivered too, before anything closes.
@@ -110,6 +130,9 @@ void SessionCore::apply_event(const SourceEvent& e) {
         pending_tool_points_.reset();
         pipeline_.reset();
         connection_ = e.connection;
+        camera_source_ = start->camera_source;
+        camera_warning_ = start->camera_warning;
+        if (!camera_warning_.empty()) emit_status(SessionWarning{camera_warning_}, e.connection);
         last_ticks_.reset();
         ticks_warned_ = false;
         std::lock_guard lock(counts_mutex_);
@@ -243,6 +266,8 @@ void SessionCore::status_tick(bool live) {
         t.latency_ms_median = median(std::move(latency_window_ms_));
         latency_window_ms_.clear();
     }
+    t.camera = camera_source_;
+    t.warning = camera_warning_;
     if (connection_ != 0) emit_status(t, connection_);
 }
 
@@ -268,6 +293,7 @@ void SessionCore::loop(FrameSource& source) {
     const auto tick = std::chrono::milliseconds(static_cast<int>(std::max(0.01, params_.status_interval_s) * 1000 / 4));
     while (true) {
         SourceBatch batch = source.take(tick);
+        apply_submitted();
         std::size_t frames_in_batch = 0, newest = batch.items.size();
         for (std::size_t i = 0; i < batch.items.size(); ++i)
             if (std::holds_alternative<SourceFrame>(batch.items[i])) {

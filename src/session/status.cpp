@@ -13,11 +13,14 @@ const char* frame_name(RegionFrame f) { return f == RegionFrame::world ? "world"
 
 struct ToJson {
     json operator()(const StatusTick& t) const {
-        return {{"event", "status"}, {"state", state_name(t.state)}, {"input_fps", t.input_fps},
+        json j = {{"event", "status"}, {"state", state_name(t.state)}, {"input_fps", t.input_fps},
                 {"processed_fps", t.processed_fps}, {"frames_received", t.frames_received},
                 {"frames_processed", t.frames_processed}, {"dropped_frames", t.frames_dropped + t.frames_overflowed},
                 {"overflowed_frames", t.frames_overflowed}, {"latency_ms_median", t.latency_ms_median},
                 {"rmse_mm", t.rmse_mm}};
+        if (!t.camera.empty()) j["camera"] = t.camera;
+        if (!t.warning.empty()) j["warning"] = t.warning;
+        return j;
     }
     json operator()(const RoiSet& r) const {
         return {{"event", "roi_set"}, {"frame", frame_name(r.frame)}, {"region", region_to_json(r.region)}};
@@ -42,6 +45,7 @@ struct ToJson {
                 {"reason", reason_name(s.reason)}, {"frame_sequence", s.frame_sequence}};
     }
     json operator()(const SessionError& e) const { return {{"event", "error"}, {"message", e.message}}; }
+    json operator()(const SessionWarning& w) const { return {{"event", "warning"}, {"message", w.message}}; }
 };
 
 }  // namespace

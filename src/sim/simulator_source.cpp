@@ -16,7 +16,7 @@ session::SourceBatch SimulatorSource::take(std::chrono::milliseconds) {
     SimulatedFrame f = simulator_.render(next_);
     if (next_ == 0) {
         b.items.emplace_back(session::SourceEvent{
-            session::SessionStart{options_.send_camera ? camera_ : nullptr, simulator_.scenario().T_rig_camera}, 1});
+            session::SessionStart{options_.send_camera ? camera_ : nullptr, simulator_.scenario().T_rig_camera, options_.send_camera ? "headset" : "server", ""}, 1});
         const auto inputs = net::simulated_user_inputs(simulator_, f, model_, *camera_, options_);
         if (inputs.roi) b.items.emplace_back(session::SourceEvent{*inputs.roi, 1});
         if (inputs.tool_points) b.items.emplace_back(session::SourceEvent{*inputs.tool_points, 1});

@@ -86,6 +86,9 @@ struct Hello {
     std::string app;     ///< e.g. "EasyREG Unity 1.0"
     std::shared_ptr<const CameraModel> camera;  ///< the headset's own unit-ray table, if sent
     std::optional<Pose> T_rig_camera;           ///< AHAT camera in the rig frame, if sent
+    /// A display-only connection: it sends no frames and receives the session's POSEs and
+    /// STATUS, whatever the frame source (HELLO flags bit 2).
+    bool viewer = false;
 };
 
 /// One AHAT frame: Frame::sequence is the headset's frame counter, host_ticks its clock.
@@ -121,6 +124,7 @@ struct Welcome {
     std::string server;      ///< "easyreg <version>"
     std::string model;       ///< the model file's name
     std::uint32_t model_points = 0;
+    bool viewer = false;     ///< the connection was accepted as a viewer (WELCOME flags bit 0)
 };
 
 struct ErrorMessage {

@@ -1,6 +1,9 @@
 #pragma once
-// `easyreg serve`'s TCP server: one headset session at a time on protocol v1 (docs/protocol.md).
-// It is a frame source of the session core and adds the headset's POSE/STATUS sink to it.
+// `easyreg serve`'s TCP server: one headset session at a time on protocol v1 (docs/protocol.md),
+// and display-only viewers. It is a frame source of the session core and adds the headset's
+// POSE/STATUS sink to it; viewers get every POSE and STATUS of the session through their own
+// sink. With `accept_headsets` false (frames from hl2ss or a replay) it serves viewers only
+// and is not a frame source.
 //
 // Two threads: the network thread accepts, reads, decodes, answers PING and queues frames and
 // events; the processing thread runs the session core (registration, tracking, every sink).
@@ -32,12 +35,20 @@ struct ServerConfig {
     std::string server_name = "easyreg " EASYREG_VERSION_STRING;  ///< for WELCOME
     std::string model_name;          ///< for WELCOME
     std::uint32_t model_points = 0;
+    /// False when the frames come from another source (`frame_source` names it for the
+    /// ERROR a headset gets): then only viewers are accepted.
+    bool accept_headsets = true;
+    std::string frame_source;
+    std::size_t max_viewers = 4;     ///< display-only connections at once
+    /// The server's camera is the bundled table (no --camera): a headset whose HELLO carries
+    /// no table would be served with another device's rays, which is warned about.
+    bool camera_is_bundled = false;
 };
 
 /// Counts over the server's lifetime (thread-safe snapshot); per-session counts are in STATUS.
 struct ServerStats {
     std::uint64_t connections = 0, sessions = 0, rejected_busy = 0, rejected_auth = 0, protocol_errors = 0,
-                  timeouts = 0;
+                  timeouts = 0, viewers = 0;
     std::uint64_t frames_received = 0, frames_processed = 0, frames_dropped = 0, frames_overflowed = 0,
                   catch_up_frames = 0;
 };
@@ -53,13 +64,15 @@ public:
     Server& operator=(const Server&) = delete;
 
     [[nodiscard]] int port() const;  ///< the bound port (useful with port 0)
-    /// Starts both threads and returns.
+    /// Starts the network thread (and, when it accepts headsets, the processing thread that
+    /// runs the core on it) and returns.
     void start();
     /// Thread-safe and idempotent: closes the session with ERROR shutting_down, lets the core
     /// pass what is queued to its sinks (recorded, not processed), closes them, joins both
     /// threads.
     void stop();
     [[nodiscard]] ServerStats stats() const;
+    [[nodiscard]] std::size_t viewers_connected() const;
 
 private:
     struct Impl;

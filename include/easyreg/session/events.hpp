@@ -4,6 +4,7 @@
 // from (our protocol, hl2ss with a display app, a recording's events file).
 #include <memory>
 #include <optional>
+#include <string>
 #include <variant>
 
 #include "easyreg/core/camera_model.hpp"
@@ -21,6 +22,12 @@ using net::ToolPointsMessage;
 struct SessionStart {
     std::shared_ptr<const CameraModel> camera;  ///< the headset's table, or null to keep the server's
     std::optional<Pose> T_rig_camera;
+    /// Where the session's camera model came from: "headset" (its HELLO or its own
+    /// calibration), "server" (serve --camera, a recording's) or "bundled" (another device's
+    /// table shipped with EasyREG), for STATUS.
+    std::string camera_source;
+    /// Non-empty when the camera may not be this device's: said once, and in every STATUS.
+    std::string camera_warning;
 };
 
 /// The headset session on `connection` ended (it disconnected or was closed).

@@ -43,6 +43,9 @@ public:
     /// Thread-safe: a status event from outside the loop (a source, a sink's failure) for
     /// every sink, in order with the loop's own.
     void report(StatusEvent event, std::uint64_t connection = 0);
+    /// Thread-safe: an input event from outside the source (a viewer's region or command),
+    /// applied before the loop's next batch as the current headset session's.
+    void submit(SessionEvent event);
 
     [[nodiscard]] SessionCounts counts() const;           ///< the current headset session
     [[nodiscard]] SessionCounts lifetime_counts() const;  ///< since the core started
@@ -62,6 +65,7 @@ private:
     bool process_frame(SourceFrame&& frame, bool process, bool catch_up);
     void emit_status(StatusEvent event, std::uint64_t connection);
     void deliver_reported();
+    void apply_submitted();
     void status_tick(bool live);
     void fit_pending_tool_points(const Frame& frame);
     void check_ticks(const Frame& frame, std::uint64_t connection);
@@ -88,6 +92,9 @@ private:
     std::vector<std::pair<StatusEvent, std::uint64_t>> deferred_;
     std::mutex reported_mutex_;
     std::vector<std::pair<StatusEvent, std::uint64_t>> reported_;
+    std::mutex submitted_mutex_;
+    std::vector<SessionEvent> submitted_;
+    std::string camera_source_, camera_warning_;
 };
 
 }  // namespace easyreg::session

@@ -21,6 +21,8 @@ struct StatusTick {
     std::uint64_t frames_overflowed = 0;  ///< lost from a full input queue (not recorded)
     double latency_ms_median = 0;         ///< frame received → pose ready, over the last interval
     double rmse_mm = 0;                   ///< of the last processed frame
+    std::string camera;                   ///< SessionStart::camera_source (omitted when empty)
+    std::string warning;                  ///< SessionStart::camera_warning (omitted when empty)
 };
 struct RoiSet {
     Region region;
@@ -58,12 +60,17 @@ struct StateChanged {
 struct SessionError {
     std::string message;
 };
+/// Nothing failed, but a result may be wrong for a reason the user can remove (a camera
+/// table that is not this device's).
+struct SessionWarning {
+    std::string message;
+};
 
 using StatusEvent = std::variant<StatusTick, RoiSet, ToolPointsReceived, CommandApplied, CorrectionApplied,
-                                 CorrectionFailed, Registered, StateChanged, SessionError>;
+                                 CorrectionFailed, Registered, StateChanged, SessionError, SessionWarning>;
 
 /// One JSON object with an "event" key ("status", "roi_set", "tool_points", "command",
-/// "correction_applied", "correction_failed", "registered", "state", "error"). Invalid UTF-8
+/// "correction_applied", "correction_failed", "registered", "state", "error", "warning"). Invalid UTF-8
 /// in messages is replaced, never thrown.
 [[nodiscard]] std::string status_to_json(const StatusEvent& event);
 
