@@ -11,6 +11,7 @@ packages=(
   libopenigtlink-dev   # the OpenIGTLink output for 3D Slicer (serve --igtl-port)
   openigtlink-examples # OpenIGTLink's own example clients, built by the tests as a peer
   opencv-doc   # OpenCV's chessboard photographs, used by the calibration tests
+  mono-mcs mono-runtime  # compile and run the C# client library (clients/csharp) in its tests
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.
 if [[ "${EASYREG_WITH_OPEN3D:-0}" == "1" ]]; then packages+=(libopen3d-dev); fi

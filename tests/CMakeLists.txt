@@ -48,3 +48,32 @@ if(Python3_FOUND)
   add_test(NAME Build.EveryLibraryLinksWhatItUses
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-link-deps.py ${PROJECT_BINARY_DIR})
 endif()
+
+# The C# client library (clients/csharp), compiled by Debian's Mono (mono-mcs, mono-runtime)
+# and run by the tests against a real server: the headset app's side of the protocol.
+find_program(EASYREG_MCS mcs)
+find_program(EASYREG_MONO mono)
+if(EASYREG_MCS AND EASYREG_MONO)
+  set(csharp_out ${PROJECT_BINARY_DIR}/csharp)
+  file(GLOB csharp_sources CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/clients/csharp/EasyReg.Client/*.cs ${PROJECT_SOURCE_DIR}/clients/csharp/EasyReg.Client.Tests/*.cs)
+  add_custom_command(
+    OUTPUT ${csharp_out}/EasyReg.Client.dll ${csharp_out}/EasyReg.Client.Tests.exe
+    COMMAND bash ${PROJECT_SOURCE_DIR}/clients/csharp/build.sh ${csharp_out}
+    DEPENDS ${csharp_sources} ${PROJECT_SOURCE_DIR}/clients/csharp/build.sh
+    COMMENT "Compiling the C# client library and its tests with Mono")
+  add_custom_target(easyreg_csharp ALL DEPENDS ${csharp_out}/EasyReg.Client.Tests.exe)
+  add_executable(easyreg_csharp_tests test_csharp_client.cpp)
+  target_link_libraries(easyreg_csharp_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_net easyreg_sim_headset
+    easyreg_protocol nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_definitions(easyreg_csharp_tests PRIVATE
+    EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"
+    EASYREG_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    EASYREG_BINARY="$<TARGET_FILE:easyreg>"
+    EASYREG_MONO="${EASYREG_MONO}"
+    EASYREG_CSHARP_TESTS_EXE="${csharp_out}/EasyReg.Client.Tests.exe")
+  add_dependencies(easyreg_csharp_tests easyreg easyreg_csharp)
+  gtest_discover_tests(easyreg_csharp_tests DISCOVERY_TIMEOUT 60)
+else()
+  message(WARNING "Mono (mcs, mono) not found: the C# client library's tests are not built (scripts/install-deps.sh installs it)")
+endif()
