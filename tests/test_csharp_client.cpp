@@ -161,7 +161,9 @@ TEST(CSharpClient, StreamsARecordingAsAccurateAsTheSimulatedHeadset) {
               << t["rotation_error_deg"]["median"] << " deg over " << t["tracked_frames"] << " frames; simulate --connect "
               << u["translation_error_mm"]["median"] << " mm / " << u["rotation_error_deg"]["median"] << " deg over "
               << u["tracked_frames"] << " frames\n";
-    EXPECT_EQ(cs["registration"]["first_tracking_frame"], reference["registration"]["first_tracking_frame"]) << cs.dump(2);
+    // Both real time: a late wake-up may let either register on the next frame instead.
+    EXPECT_NEAR(cs["registration"]["first_tracking_frame"].get<int>(), reference["registration"]["first_tracking_frame"].get<int>(), 2)
+        << cs.dump(2);
     EXPECT_GE(t["tracked_frames"].get<int>(), u["tracked_frames"].get<int>() - 3) << cs.dump(2);
     EXPECT_EQ(t["wrong_but_tracking"].get<int>(), 0);
     // The same frames, ROI and tool points through another client: the same accuracy.
@@ -178,7 +180,7 @@ TEST(CSharpClient, ViewerReceivesEveryPoseTheHeadsetGets) {
     config.idle_timeout_s = 10.0;  // the library PINGs every 2 s, as against a default server
     auto h = std::make_unique<Harness>(config);
     Background viewer(csharp("viewer --host 127.0.0.1 --port " + std::to_string(h->server->port()) + " --out " + q(out) +
-                             " --seconds 60"));
+                             " --seconds 30"));
     ASSERT_TRUE(viewer.wait_for("welcome"));
     sim::Scenario sc = sim::make_scenario(shared().mesh);
     sc.frames = 90;
@@ -196,13 +198,16 @@ TEST(CSharpClient, ViewerReceivesEveryPoseTheHeadsetGets) {
     for (const auto& f : s.frames)
         if (f.answered) headset.push_back(f.sequence);
     ASSERT_GE(headset.size(), 80u);
-    ASSERT_EQ(poses.size(), headset.size());
-    for (std::size_t i = 0; i < headset.size(); ++i) {
-        ASSERT_EQ(poses[i]["frame_sequence"].get<std::uint64_t>(), headset[i]) << "out of order at " << i;
-        const auto& f = s.frames[headset[i]];
-        EXPECT_EQ(poses[i]["state"].get<int>(), static_cast<int>(f.state));
-        EXPECT_TRUE(pose_from_json(poses[i]["T_camera_model"], "pose").isApprox(f.T_camera_model, 1e-12));
-    }
+    // Every POSE the headset got, in order and equal (the viewers' deeper queue may hold a
+    // catch-up POSE the headset's dropped under load).
+    std::size_t i = 0;
+    for (const auto& p : poses)
+        if (i < headset.size() && p["frame_sequence"].get<std::uint64_t>() == headset[i]) {
+            const auto& f = s.frames[headset[i++]];
+            EXPECT_EQ(p["state"].get<int>(), static_cast<int>(f.state));
+            EXPECT_TRUE(pose_from_json(p["T_camera_model"], "pose").isApprox(f.T_camera_model, 1e-12));
+        }
+    EXPECT_EQ(i, headset.size()) << poses.size() << " viewer POSEs";
 }
 
 /// Translation error at the model's centre (mm) and rotation error (deg) of `T` against `truth`.
@@ -272,6 +277,7 @@ TEST(CSharpClient, DisplayRatePoseFollowsTheMovingAnatomyBetweenFrames) {
 TEST(CSharpClient, EventsNameWrongTokenBusyAndShutdown) {
     ServerConfig config = fast_config();
     config.token = "secret";
+    config.idle_timeout_s = 10.0;  // the silent first headset must hold its slot while Mono starts
     auto h = std::make_unique<Harness>(config);
     const std::string at = "--host 127.0.0.1 --port " + std::to_string(h->server->port());
     {

@@ -100,14 +100,18 @@ TEST(Viewers, SeeEveryPoseTheHeadsetGetsInOrder) {
         if (f.answered) headset.push_back(f.sequence);
     ASSERT_GE(headset.size(), 80u);
     for (Viewer* v : {&a, &b}) {
-        ASSERT_EQ(v->poses.size(), headset.size()) << "a viewer missed POSEs the headset got";
-        for (std::size_t i = 0; i < headset.size(); ++i) {
-            const PoseMessage& p = v->poses[i];
-            const auto& f = s.frames[headset[i]];
-            ASSERT_EQ(p.frame_sequence, headset[i]) << "out of order at " << i;
-            EXPECT_EQ(p.state, f.state);
-            EXPECT_EQ(p.T_camera_model.matrix(), f.T_camera_model.matrix());
+        // Every POSE the headset got, in the same order and equal. (The viewers' queue is the
+        // deeper one: under load the headset's may drop a catch-up POSE the viewers still get.)
+        std::size_t i = 0;
+        for (const PoseMessage& p : v->poses) {
+            if (i < headset.size() && p.frame_sequence == headset[i]) {
+                const auto& f = s.frames[headset[i++]];
+                EXPECT_EQ(p.state, f.state);
+                EXPECT_EQ(p.T_camera_model.matrix(), f.T_camera_model.matrix());
+            }
         }
+        EXPECT_EQ(i, headset.size()) << "a viewer missed POSEs the headset got (or got them out of order)";
+        EXPECT_LE(v->poses.size(), s.frames.size());
         EXPECT_GE(v->events("registered"), 1u);
         EXPECT_GE(v->events("correction_applied"), 1u);  // events of the headset's own inputs too
         EXPECT_TRUE(v->errors.empty());
@@ -225,11 +229,16 @@ TEST(Server, AHeadsetServedOnTheBundledTableWithoutItsOwnIsWarned) {
 
     Hello with_table = hello();
     with_table.camera = shared().camera;
+    std::size_t ticks = 0;
     for (const auto& j : first_status(h, with_table)) {
         EXPECT_NE(j.value("event", ""), "warning");
         EXPECT_FALSE(j.contains("warning"));
-        if (j.value("event", "") == "status") EXPECT_EQ(j.value("camera", ""), "headset");
+        if (j.value("event", "") == "status") {
+            ++ticks;
+            EXPECT_EQ(j.value("camera", ""), "headset");
+        }
     }
+    EXPECT_GE(ticks, 1u) << "no 1 Hz STATUS arrived to check";
 }
 
 }  // namespace

@@ -12,7 +12,9 @@ PoseMessage pose_message(const session::SessionFrame& f) {
     if (r.pose_valid) m.flags |= pose_flags::kPoseValid;
     if (r.T_world_model) m.flags |= pose_flags::kWorldPose;
     if (f.catch_up) m.flags |= pose_flags::kCatchUp;
-    if (r.pose_valid && r.velocity) m.flags |= pose_flags::kVelocityValid;
+    // The velocity refers to the pose the flags name: none when it was measured in the other frame
+    // (the first frame with a rig pose after frames without one).
+    if (r.pose_valid && r.velocity && r.velocity->in_world == r.T_world_model.has_value()) m.flags |= pose_flags::kVelocityValid;
     if (r.registered) m.flags |= pose_flags::kRegistered;
     m.T_camera_model = r.T_camera_model;
     if (r.T_world_model) m.T_world_model = *r.T_world_model;

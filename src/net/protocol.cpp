@@ -282,7 +282,7 @@ ToolPointsMessage read_tool_points(ByteReader& r) {
 
 CommandMessage read_command(ByteReader& r) {
     const auto c = r.get<std::uint32_t>("COMMAND code");
-    if (c < 1 || c > 4) malformed("COMMAND code " + std::to_string(c) + " (1 register, 2 reset, 3 pause, 4 resume)");
+    if (c < 1 || c > 5) malformed("COMMAND code " + std::to_string(c) + " (1 register, 2 reset, 3 pause, 4 resume, 5 snapshot)");
     return {static_cast<Command>(c)};
 }
 

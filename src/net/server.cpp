@@ -247,12 +247,8 @@ struct Server::Impl : session::FrameSource {
 
     /// A display-only connection: it takes no session slot, only a viewer's.
     void accept_viewer(const std::shared_ptr<Session>& s, const Hello& h) {
-        {
-            std::lock_guard lock(session_mutex);
-            if (viewers.size() >= config.max_viewers)
-                throw ProtocolError(ErrorCode::busy, std::to_string(viewers.size()) + " viewers are connected already (server.max_viewers)");
-            viewers.push_back(s);
-        }
+        if (current_viewers().size() >= config.max_viewers)  // only this thread adds viewers
+            throw ProtocolError(ErrorCode::busy, std::to_string(config.max_viewers) + " viewers are connected already (server.max_viewers)");
         s->hello_done = true;
         s->viewer = true;
         s->last_rx = Clock::now();
@@ -262,16 +258,31 @@ struct Server::Impl : session::FrameSource {
             ++stats.viewers;
         }
         spdlog::info("viewer {} ({}): HELLO from '{}' / '{}'", s->id, s->peer, h.device, h.app);
-        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points, true}, send_timeout());
+        // WELCOME before it joins the viewers: the viewer sink must not send it a POSE first.
+        send_message(*s, Welcome{config.server_name, config.model_name, config.model_points, true}, viewer_send_timeout());
+        std::lock_guard lock(session_mutex);
+        viewers.push_back(s);
+    }
+
+    /// A viewer must take each message within this, or it is closed: the network thread and the
+    /// viewers' sink both send to it, and neither may wait long on a display that stopped reading.
+    static std::chrono::milliseconds viewer_send_timeout() { return std::chrono::milliseconds(250); }
+
+    /// Into the source queue in arrival order with the headset's own events when the server is
+    /// the frame source; otherwise through the core, which applies it after its next batch.
+    void submit_viewer_event(session::SessionEvent event) {
+        if (!config.accept_headsets) return core.submit(std::move(event));
+        const auto s = current_session();
+        enqueue(SourceEvent{std::move(event), s ? s->id : 0});
     }
 
     /// A viewer's message: it may steer the session (region, commands) but sends no frames.
     void handle_viewer(Session& s, Message&& m, MessageType type) {
         switch (type) {
-            case MessageType::roi: return core.submit(std::get<RoiMessage>(std::move(m)));
-            case MessageType::command: return core.submit(std::get<CommandMessage>(m));
+            case MessageType::roi: return submit_viewer_event(std::get<RoiMessage>(std::move(m)));
+            case MessageType::command: return submit_viewer_event(std::get<CommandMessage>(m));
             case MessageType::ping:
-                send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, send_timeout());
+                send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, viewer_send_timeout());
                 return;
             default:
                 throw ProtocolError(ErrorCode::unexpected_message,
@@ -463,7 +474,7 @@ struct Server::Impl : session::FrameSource {
     /// send timeout (the network thread closes it).
     void send_to_viewers(const Message& m) {
         const auto vs = current_viewers();
-        for (const auto& v : vs) send_message(*v, m, send_timeout());
+        for (const auto& v : vs) send_message(*v, m, viewer_send_timeout());
     }
 
     void processing_loop() {

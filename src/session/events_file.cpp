@@ -19,7 +19,7 @@ RegionFrame frame_from(const std::string& s) {
 }
 
 Command command_from(const std::string& s) {
-    for (Command c : {Command::register_now, Command::reset, Command::pause, Command::resume})
+    for (Command c : {Command::register_now, Command::reset, Command::pause, Command::resume, Command::snapshot})
         if (s == command_name(c)) return c;
     throw std::invalid_argument("unknown command '" + s + "'");
 }

@@ -154,6 +154,7 @@ void SessionCore::apply_event(const SourceEvent& e) {
             case Command::reset: pipeline_.reset(); break;
             case Command::pause: pipeline_.set_paused(true); break;
             case Command::resume: pipeline_.set_paused(false); break;
+            case Command::snapshot: break;  // for the picture sinks, which see the acknowledgement
         }
         emit_status(CommandApplied{c->command}, e.connection);
     }
@@ -185,6 +186,8 @@ bool SessionCore::process_frame(SourceFrame&& in, bool process, bool catch_up) {
     out.frame = frame;
     out.camera = pipeline_.camera_ptr();
     out.T_rig_camera = pipeline_.T_rig_camera();
+    out.region = pipeline_.region();
+    out.region_frame = pipeline_.region_frame();
     defer_status_ = true;
     try {
         if (process) run_pipeline(out, *frame, in.connection);
@@ -216,6 +219,7 @@ void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint6
     check_ticks(frame, connection);
     const TrackingState before = pipeline_.state();
     fit_pending_tool_points(frame);  // before the frame, so it registers on the corrected surface
+    out.correction = pipeline_.correction();
     out.result = pipeline_.process(frame);
     out.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - out.received).count();
     const FrameResult& r = *out.result;
@@ -293,7 +297,6 @@ void SessionCore::loop(FrameSource& source) {
     const auto tick = std::chrono::milliseconds(static_cast<int>(std::max(0.01, params_.status_interval_s) * 1000 / 4));
     while (true) {
         SourceBatch batch = source.take(tick);
-        apply_submitted();
         std::size_t frames_in_batch = 0, newest = batch.items.size();
         for (std::size_t i = 0; i < batch.items.size(); ++i)
             if (std::holds_alternative<SourceFrame>(batch.items[i])) {
@@ -334,6 +337,8 @@ void SessionCore::loop(FrameSource& source) {
             }
             deliver_reported();
         }
+        // After the batch: a SessionStart in it would otherwise wipe a region a viewer just set.
+        apply_submitted();
         deliver_reported();
         status_tick(live);
         if (batch.ended) break;

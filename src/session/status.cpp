@@ -56,6 +56,7 @@ const char* command_name(Command c) {
         case Command::reset: return "reset";
         case Command::pause: return "pause";
         case Command::resume: return "resume";
+        case Command::snapshot: return "snapshot";
     }
     return "?";
 }

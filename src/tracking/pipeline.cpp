@@ -228,11 +228,15 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     };
     if (static_cast<int>(scene.size()) < params_.gate.min_scene_points) return fail(PoseReason::too_few_points);
     const GlobalResult g = global_->register_scene(scene);
-    if (!g.valid) return fail(PoseReason::registration_failed);
+    if (!g.valid) {
+        out.T_camera_model = g.T_camera_model;  // the best candidate, for the picture of a refusal
+        return fail(PoseReason::registration_failed);
+    }
     // Refine on every region pixel near the model, then settle the handover on the tracking
     // stride so the support the gate compares against is counted the way tracking counts it.
     const PointCloud near = crop_to_model_box(scene, model_box_, g.T_camera_model, params_.box_margin_mm);
     const RefineResult r = refine(*model_target_, near, g.T_camera_model, refinement_params());
+    out.T_camera_model = r.T_camera_model;
     if (r.rmse_mm > params_.max_registration_rmse_mm || r.inlier_fraction < params_.gate.min_inlier_fraction ||
         r.ill_conditioned)
         return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse
@@ -292,7 +296,10 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
     } else {
         track(frame, out);
     }
-    if (!out.pose_valid) out.T_camera_model = Pose::Identity();  // never hand out a rejected pose
+    if (!out.pose_valid) {  // never hand out a rejected pose
+        if (!out.T_camera_model.isApprox(Pose::Identity())) out.refused_T_camera_model = out.T_camera_model;
+        out.T_camera_model = Pose::Identity();
+    }
     // Never TRACKING without this frame's pose (a paused frame, one the camera does not fit).
     out.state = out.pose_valid ? TrackingState::tracking
                 : state_ == TrackingState::tracking ? TrackingState::lost : state_;

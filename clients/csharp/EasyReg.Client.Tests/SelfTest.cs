@@ -13,6 +13,7 @@ namespace EasyReg.Client.Tests
         {
             Group("unity", UnityChecks);
             Group("predictor", PredictorChecks);
+            Group("predictor clock", PredictorClockChecks);
             Group("codec", CodecChecks);
             Group("json", JsonChecks);
             Group("files", FileChecks);

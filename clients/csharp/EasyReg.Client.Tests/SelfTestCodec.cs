@@ -171,15 +171,19 @@ namespace EasyReg.Client.Tests
             Refused("codec WELCOME version 2 refused as unsupported_version", WithHeader(0x41, wrongVersion), ErrorCode.UnsupportedVersion);
 
             // ERROR, including codes this build doesn't know.
-            ErrorMessage e = RoundTrip(new ErrorMessage { Code = ErrorCode.BadCamera, Text = "bad camera block" });
-            Check("codec ERROR round trip, bad_camera = 14", e.Code == ErrorCode.BadCamera && (int)e.Code == 14 && e.CodeName == "bad_camera" && e.Text == "bad camera block");
+            ErrorMessage e = RoundTrip(new ErrorMessage { Code = ErrorCode.ShuttingDown, Text = "the server is stopping" });
+            Check("codec ERROR round trip, shutting_down = 13", e.Code == ErrorCode.ShuttingDown && (int)e.Code == 13 && e.CodeName == "shutting_down" && e.Text == "the server is stopping");
+            // The server has no code 14: it is an unknown code like any other, not "bad_camera".
+            ErrorCode parsed;
+            Check("codec ERROR 14 is unknown (code_14), \"bad_camera\" does not parse",
+                  ErrorCodes.Name((ErrorCode)14) == "code_14" && !ErrorCodes.TryParse("bad_camera", out parsed) && ErrorCodes.TryParse("shutting_down", out parsed) && parsed == ErrorCode.ShuttingDown);
             e = RoundTrip(new ErrorMessage { Code = (ErrorCode)99, Text = "future" });
             Check("codec ERROR unknown code kept as its number", (int)e.Code == 99 && ErrorCodes.Name(e.Code) == "code_99");
             string[] names = { "bad_magic", "unsupported_version", "too_large", "malformed", "unknown_type", "auth_failed", "busy", "timeout",
-                               "unexpected_message", "no_camera", "bad_frame", "internal", "shutting_down", "bad_camera" };
+                               "unexpected_message", "no_camera", "bad_frame", "internal", "shutting_down" };
             bool allNames = true;
             for (int i = 0; i < names.Length; i++) allNames &= ErrorCodes.Name((ErrorCode)(i + 1)) == names[i];
-            Check("codec ErrorCodes.Name gives the server's snake_case names 1..14", allNames);
+            Check("codec ErrorCodes.Name gives the server's snake_case names 1..13", allNames);
 
             // POSE
             var pose = new PoseMessage

@@ -1,4 +1,5 @@
-// DisplayPosePredictor: exact constant-velocity extrapolation within the horizon, the clamp, Stale.
+// DisplayPosePredictor: exact constant-velocity extrapolation within the horizon, the clamp, Stale,
+// on one shared clock (SelfTestPredictorClock.cs: other clocks, arrival times, restarts).
 using System;
 
 namespace EasyReg.Client.Tests
@@ -20,6 +21,9 @@ namespace EasyReg.Client.Tests
 
         static long Ticks(double s) { return (long)Math.Round(s * 1e7); }
 
+        /// <summary>As on the headset with no latency: arrived at its capture time, on the same clock.</summary>
+        static bool AddShared(DisplayPosePredictor p, PoseMessage m) { return p.Add(m, m.HostTicks); }
+
         static void PredictorChecks()
         {
             var rng = new Random(11);
@@ -31,7 +35,7 @@ namespace EasyReg.Client.Tests
             DisplayPose d = p.Predict(T0);
             Check("predictor before any POSE: no pose, stale", !d.HasPose && d.Stale);
 
-            p.Add(TrackingPose(T0, P0, v, w));
+            AddShared(p, TrackingPose(T0, P0, v, w));
             foreach (double dt in new[] { 0.0, 0.016, 0.05, 0.1 })
             {
                 d = p.Predict(T0 + Ticks(dt));
@@ -39,12 +43,12 @@ namespace EasyReg.Client.Tests
                 double[] R = MatMul(Rodrigues(w * (Math.PI / 180 * dt)), P0.Rotation());
                 var expected = RigidPose.FromRotation(R, P0.Translation + v * dt);
                 NearPose("predictor constant velocity, dt " + dt + " s: exact", d.Pose, expected, 1e-9);
-                Check("predictor dt " + dt + " s: world, not stale, age " + dt, d.IsWorld && !d.Stale && Math.Abs(d.AgeS - dt) < 1e-9 && d.Extrapolated == (dt > 0));
+                Check("predictor dt " + dt + " s: world, shared clock, not stale, age " + dt, d.IsWorld && d.SharedClock && !d.Stale && Math.Abs(d.AgeS - dt) < 1e-9 && d.Extrapolated == (dt > 0));
             }
 
             // Pure rotation: a constant ω for 0.1 s turns by |ω|·0.1 exactly.
             var spin = new DisplayPosePredictor();
-            spin.Add(TrackingPose(T0, P0, Vec3d.Zero, new Vec3d(0, 0, 90)));
+            AddShared(spin, TrackingPose(T0, P0, Vec3d.Zero, new Vec3d(0, 0, 90)));
             d = spin.Predict(T0 + Ticks(0.1));
             Near("predictor constant angular velocity: 90 deg/s for 0.1 s turns 9 deg", RigidPose.RotationAngleBetween(P0, d.Pose) * 180 / Math.PI, 9.0, 1e-9);
             NearVec("predictor constant angular velocity: translation held", d.Pose.Translation, P0.Translation, 1e-12);
@@ -62,29 +66,29 @@ namespace EasyReg.Client.Tests
             Check("predictor 'now' before the pose: not extrapolated, age negative", !d.Extrapolated && d.AgeS < 0);
 
             // Out of order: an older POSE is ignored.
-            bool taken = p.Add(TrackingPose(T0 - Ticks(0.02), RigidPose.Identity, Vec3d.Zero, Vec3d.Zero));
+            bool taken = AddShared(p, TrackingPose(T0 - Ticks(0.02), RigidPose.Identity, Vec3d.Zero, Vec3d.Zero));
             NearPose("predictor out-of-order POSE ignored", p.Predict(T0).Pose, P0, 0);
             Check("predictor out-of-order Add returns false", !taken);
 
             // A LOST POSE: stale at once, the last good pose stays available.
-            p.Add(new PoseMessage { HostTicks = T0 + Ticks(0.03), State = TrackingState.Lost, Reason = PoseReason.HighRmse, Flags = PoseFlags.None });
+            AddShared(p, new PoseMessage { HostTicks = T0 + Ticks(0.03), State = TrackingState.Lost, Reason = PoseReason.HighRmse, Flags = PoseFlags.None });
             d = p.Predict(T0 + Ticks(0.04));
             Check("predictor LOST POSE: stale immediately, state LOST", d.Stale && d.State == TrackingState.Lost);
             Check("predictor LOST POSE: last good pose kept", d.HasPose && (d.Pose.Translation - (P0.Translation + v * 0.04)).Length < 1e-9);
             // A new valid POSE clears it.
             RigidPose P1 = RandomPose(rng);
-            p.Add(TrackingPose(T0 + Ticks(0.05), P1, Vec3d.Zero, Vec3d.Zero));
+            AddShared(p, TrackingPose(T0 + Ticks(0.05), P1, Vec3d.Zero, Vec3d.Zero));
             d = p.Predict(T0 + Ticks(0.06));
             Check("predictor TRACKING again: not stale", !d.Stale && d.State == TrackingState.Tracking);
             NearPose("predictor zero velocity: pose held", d.Pose, P1, 0);
 
             // SEARCHING (reset): stale.
-            p.Add(new PoseMessage { HostTicks = T0 + Ticks(0.07), State = TrackingState.Searching, Flags = PoseFlags.None });
+            AddShared(p, new PoseMessage { HostTicks = T0 + Ticks(0.07), State = TrackingState.Searching, Flags = PoseFlags.None });
             Check("predictor SEARCHING POSE: stale", p.Predict(T0 + Ticks(0.071)).Stale);
 
             // Camera-referenced pose, velocity not valid: T_camera_model, not extrapolated.
             var cam = new DisplayPosePredictor();
-            cam.Add(TrackingPose(T0, P0, v, w, world: false, velocity: false));
+            AddShared(cam, TrackingPose(T0, P0, v, w, world: false, velocity: false));
             d = cam.Predict(T0 + Ticks(0.05));
             Check("predictor camera pose: IsWorld false", !d.IsWorld && !d.Extrapolated);
             NearPose("predictor camera pose without VelocityValid: held", d.Pose, P0, 0);

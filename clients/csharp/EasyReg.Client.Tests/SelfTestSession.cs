@@ -27,6 +27,7 @@ namespace EasyReg.Client.Tests
             ViewerSessionChecks();
             HeadsetSessionChecks();
             PolicyChecks();
+            SessionRobustChecks();
         }
 
         static void ViewerSessionChecks()

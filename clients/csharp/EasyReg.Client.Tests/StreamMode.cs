@@ -99,7 +99,7 @@ namespace EasyReg.Client.Tests
                         poses++;
                         if (m.IsTracking) tracking++;
                         posesOut.Write(Lines.Pose(m, NowTicks()));
-                        predictor.Add(m);
+                        predictor.Add(m, NowTicks());   // arrival on the clock Predict is given (the recording's)
                         answered.Add(m.FrameSequence);
                     };
                     session.StatusReceived += m => { statuses++; posesOut.Write(Lines.Status(m)); };

@@ -83,7 +83,11 @@ namespace EasyReg.Client
             Buffer[at] = (byte)v; Buffer[at + 1] = (byte)(v >> 8); Buffer[at + 2] = (byte)(v >> 16); Buffer[at + 3] = (byte)(v >> 24);
         }
 
-        /// <summary>u16 length then UTF-8, cut at 1024 bytes on a character boundary (as the server cuts).</summary>
+        /// <summary>
+        /// u16 length then UTF-8, cut to at most 1024 bytes on a character boundary. The C++ server
+        /// cuts its strings at exactly 1024 bytes, possibly inside a character (a reader then sees
+        /// U+FFFD); cutting whole characters is stricter and never sends invalid UTF-8.
+        /// </summary>
         public void String(string s)
         {
             byte[] b = Encoding.UTF8.GetBytes(s ?? "");

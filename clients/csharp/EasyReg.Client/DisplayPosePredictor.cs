@@ -1,6 +1,8 @@
 // The pose a renderer draws at display rate (60 Hz) from POSEs that arrive at ≤ 45 Hz, late by
 // the server's latency: the last valid pose extrapolated with its own velocities to "now"
 // (docs/protocol.md section 5), over a bounded horizon so a lost stream cannot fling the model away.
+// Freshness is judged on this machine's clock (when each POSE arrived), never on the POSE's own
+// ticks, which are the headset's clock: a viewer elsewhere or a replay has a different one.
 using System;
 using System.Diagnostics;
 
@@ -14,9 +16,22 @@ namespace EasyReg.Client
         public bool IsWorld;
         /// <summary>The pose to draw, right-handed mm (convert with UnityPose).</summary>
         public RigidPose Pose;
-        /// <summary>now − the held pose's capture time, s (negative if "now" is behind it).</summary>
+        /// <summary>
+        /// The age the pose was extrapolated by before the clamp, s: now − its capture time when
+        /// SharedClock, else now − its arrival (negative if "now" is behind it).
+        /// </summary>
         public double AgeS;
-        /// <summary>Too old, or the newest POSE was not a valid pose (LOST/SEARCHING): grey it out or hide it.</summary>
+        /// <summary>now − the held pose's local arrival, s: what Stale is judged on.</summary>
+        public double ArrivalAgeS;
+        /// <summary>
+        /// The POSE's host ticks were within ±10 s of "now", so taken as this machine's clock (an app
+        /// on the headset itself) and extrapolated from the capture time; false: from the arrival.
+        /// </summary>
+        public bool SharedClock;
+        /// <summary>
+        /// The newest valid POSE arrived more than StaleAfterS ago, or the newest POSE was not
+        /// TRACKING (LOST/SEARCHING): grey it out or hide it.
+        /// </summary>
         public bool Stale;
         /// <summary>The velocities moved the pose (VelocityValid and dt &gt; 0).</summary>
         public bool Extrapolated;
@@ -30,12 +45,17 @@ namespace EasyReg.Client
     {
         /// <summary>Extrapolation horizon, s: beyond it the pose is held where the horizon put it.</summary>
         public double MaxExtrapolationS = 0.1;
-        /// <summary>A pose older than this is Stale, s.</summary>
+        /// <summary>A pose that arrived longer ago than this is Stale, s.</summary>
         public double StaleAfterS = 0.25;
+
+        /// <summary>POSE ticks this close to "now" are taken as this machine's clock (±10 s).</summary>
+        const double SharedClockWindowTicks = 10 * 1e7;
+        /// <summary>A POSE this much older than the newest one is a new session or clock, not a late one (1 s).</summary>
+        const double RestartBackwardsTicks = 1e7;
 
         bool hasPose, isWorld, velocityValid, haveAny, lastValid;
         RigidPose pose;
-        long poseTicks, newestTicks;
+        long poseTicks, poseArrival, newestTicks;
         ulong poseSequence;
         Vec3d linearMmS, angularRadS;
         TrackingState lastState = TrackingState.Searching;
@@ -43,14 +63,24 @@ namespace EasyReg.Client
         public bool HasPose { get { return hasPose; } }
         public TrackingState LastState { get { return lastState; } }
 
+        /// <summary>Takes a POSE as arriving now (NowHostTicks(), the clock Predict is given).</summary>
+        public bool Add(PoseMessage m) { return Add(m, NowHostTicks()); }
+
         /// <summary>
-        /// Takes a POSE; false if it was ignored because it is older (HostTicks) than one already
-        /// taken — POSEs are matched on their frame's time, not on arrival order.
+        /// Takes a POSE that arrived at localArrivalHostTicks (this machine's host-tick clock). False
+        /// if it was ignored as out of order: up to 1 s older (HostTicks) than one already taken —
+        /// POSEs are matched on their frame's time, not on arrival order. A POSE more than 1 s older
+        /// is a new session or another clock (a replay restarting): the predictor starts over.
         /// </summary>
-        public bool Add(PoseMessage m)
+        public bool Add(PoseMessage m, long localArrivalHostTicks)
         {
             if (m == null) throw new ArgumentNullException("m");
-            if (haveAny && m.HostTicks < newestTicks) return false;
+            if (haveAny && m.HostTicks < newestTicks)
+            {
+                // In double: ticks from another clock may be far enough apart to overflow a long.
+                if ((double)newestTicks - m.HostTicks <= RestartBackwardsTicks) return false;
+                Reset();
+            }
             haveAny = true;
             newestTicks = m.HostTicks;
             lastState = m.State;
@@ -60,6 +90,7 @@ namespace EasyReg.Client
             isWorld = m.WorldPose;
             pose = isWorld ? m.WorldModel : m.CameraModel;
             poseTicks = m.HostTicks;
+            poseArrival = localArrivalHostTicks;
             poseSequence = m.FrameSequence;
             velocityValid = m.VelocityValid;
             linearMmS = velocityValid ? m.LinearVelocityMmS : Vec3d.Zero;
@@ -67,14 +98,20 @@ namespace EasyReg.Client
             return true;
         }
 
+        /// <summary>The pose at hostTicks, this machine's host-tick clock (NowHostTicks(), plus any look-ahead).</summary>
         public DisplayPose Predict(long hostTicks)
         {
             var d = new DisplayPose { State = lastState, HasPose = hasPose, Stale = true };
             if (!hasPose) return d;
             d.IsWorld = isWorld;
             d.FrameSequence = poseSequence;
-            d.AgeS = (hostTicks - poseTicks) / 1e7;
-            d.Stale = d.AgeS > StaleAfterS || !lastValid || lastState != TrackingState.Tracking;
+            d.ArrivalAgeS = (hostTicks - poseArrival) / 1e7;
+            d.Stale = d.ArrivalAgeS > StaleAfterS || !lastValid || lastState != TrackingState.Tracking;
+            // Same clock: extrapolate from the capture, which includes the server's latency. Another
+            // clock (a viewer on a PC, a replay's recorded ticks): the capture time cannot be placed
+            // on ours, so extrapolate by the age since arrival, which at least moves with "now".
+            d.SharedClock = Math.Abs((double)hostTicks - poseTicks) <= SharedClockWindowTicks;
+            d.AgeS = d.SharedClock ? (hostTicks - poseTicks) / 1e7 : d.ArrivalAgeS;
             double dt = Math.Max(0.0, Math.Min(MaxExtrapolationS, d.AgeS));
             if (!velocityValid || dt <= 0)
             {
@@ -94,7 +131,7 @@ namespace EasyReg.Client
         {
             hasPose = isWorld = velocityValid = haveAny = lastValid = false;
             pose = RigidPose.Identity;
-            poseTicks = newestTicks = 0;
+            poseTicks = poseArrival = newestTicks = 0;
             poseSequence = 0;
             linearMmS = angularRadS = Vec3d.Zero;
             lastState = TrackingState.Searching;

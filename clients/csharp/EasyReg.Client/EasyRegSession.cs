@@ -1,6 +1,7 @@
 // The connection a headset app or a display (viewer) app holds: connect, HELLO, read on one
 // background thread, keep alive with PINGs, reconnect with back-off, and hand events to the
-// app's thread. Every ERROR from the server is final for that connection (docs/protocol.md §1).
+// app's thread. Every ERROR from the server is final for that connection (docs/protocol.md §1);
+// auth_failed, unexpected_message and malformed also end the session: retrying cannot fix them.
 using System;
 using System.Collections.Generic;
 using System.IO;
@@ -26,11 +27,13 @@ namespace EasyReg.Client
         readonly Frame frameScratch = new Frame();
         readonly ManualResetEvent stopEvent = new ManualResetEvent(false);
         readonly object queueLock = new object();
-        readonly Queue<PendingEvent> queue = new Queue<PendingEvent>();
+        // A list, not a Queue: when full, the oldest POSE/STATUS/PONG is taken out from behind any
+        // WELCOME/ERROR/Disconnected queued before it.
+        readonly LinkedList<PendingEvent> queue = new LinkedList<PendingEvent>();
 
         Thread thread;
         Timer pingTimer;
-        volatile bool stopping;
+        int stopRequested;                // 0/1, set once by Stop (Interlocked)
         volatile bool welcomed;
         volatile TcpClient client;        // the current connection, closed by Stop to unblock reads
         NetworkStream stream;             // under sendLock
@@ -39,6 +42,8 @@ namespace EasyReg.Client
         long posesReceived, statusesReceived, framesSent, pongsReceived, connectAttempts, droppedEvents;
         double lastRoundTripMs = double.NaN;
         Welcome lastWelcome;
+
+        bool stopping { get { return Volatile.Read(ref stopRequested) != 0; } }
 
         public EasyRegSession(SessionOptions options)
         {
@@ -52,6 +57,9 @@ namespace EasyReg.Client
                 CameraKind kind;
                 int w, h;
                 CameraBlock.Describe(options.CameraBlock, out kind, out w, out h);   // fail here, not as a server ERROR
+                // A valid ray table above ~590x590 is too big for HELLO: fail here, not on the reader thread.
+                if (options.CameraBlock.Length > Protocol.MaxCameraBlock)
+                    throw new ArgumentException("camera block of " + options.CameraBlock.Length + " bytes (HELLO carries at most 4 MiB)");
             }
             this.options = options;
         }
@@ -66,7 +74,7 @@ namespace EasyReg.Client
         public long FramesSent { get { return Interlocked.Read(ref framesSent); } }
         public long PongsReceived { get { return Interlocked.Read(ref pongsReceived); } }
         public long ConnectAttempts { get { return Interlocked.Read(ref connectAttempts); } }
-        /// <summary>POSE/STATUS/PONG events dropped because Poll() was not called often enough.</summary>
+        /// <summary>Queued POSE/STATUS/PONG events dropped (the oldest first) because Poll() was not called often enough.</summary>
         public long DroppedEvents { get { return Interlocked.Read(ref droppedEvents); } }
         public double LastRoundTripMs { get { return Interlocked.CompareExchange(ref lastRoundTripMs, 0, 0); } }
 
@@ -76,24 +84,29 @@ namespace EasyReg.Client
         public void Start()
         {
             if (thread != null) throw new InvalidOperationException("the session was started already (create a new one after Stop)");
-            thread = new Thread(Run) { IsBackground = true, Name = "EasyReg session " + options.Host + ":" + options.Port };
-            thread.Start();
+            // The timer first: a handler on the reader thread may Stop() before Start returns, and
+            // Stop must find the timer to dispose it.
             if (options.PingIntervalMs > 0)
                 pingTimer = new Timer(delegate { if (welcomed) SendPing(); }, null, options.PingIntervalMs, options.PingIntervalMs);
+            thread = new Thread(Run) { IsBackground = true, Name = "EasyReg session " + options.Host + ":" + options.Port };
+            thread.Start();
         }
 
         /// <summary>Closes the connection, stops reconnecting and joins the reader thread.</summary>
         public void Stop()
         {
-            if (stopping) return;
-            stopping = true;
-            stopEvent.Set();
-            Timer t = pingTimer;
-            if (t != null) t.Dispose();
-            TcpClient c = client;
-            if (c != null) c.Close();
-            // A handler on the reader thread may call Stop: that thread cannot join itself.
-            if (thread != null && Thread.CurrentThread != thread) thread.Join();
+            if (Interlocked.Exchange(ref stopRequested, 1) == 0)
+            {
+                stopEvent.Set();
+                Timer t = pingTimer;
+                if (t != null) t.Dispose();
+                TcpClient c = client;
+                if (c != null) c.Close();
+            }
+            // Every call joins, not only the first: a handler on the reader thread may call Stop (that
+            // thread cannot join itself), and a later Stop/Dispose from the app's thread must still wait.
+            Thread r = thread;
+            if (r != null && Thread.CurrentThread != r) r.Join();
         }
 
         public void Dispose() { Stop(); }
@@ -111,7 +124,8 @@ namespace EasyReg.Client
                 lock (queueLock)
                 {
                     if (queue.Count == 0) break;
-                    e = queue.Dequeue();
+                    e = queue.First.Value;
+                    queue.RemoveFirst();
                 }
                 n++;
                 Dispatch(e);
@@ -189,7 +203,7 @@ namespace EasyReg.Client
 
         public bool SendCommand(Command command)
         {
-            if (command < Command.RegisterNow || command > Command.Resume) throw new ArgumentException("unknown command " + (uint)command);
+            if (command < Command.RegisterNow || command > Command.Snapshot) throw new ArgumentException("unknown command " + (uint)command);
             return Send(new CommandMessage { Command = command });
         }
 
@@ -245,8 +259,17 @@ namespace EasyReg.Client
             int delay = Math.Max(1, options.ReconnectDelayMs);
             while (!stopping)
             {
-                Outcome o = RunConnection();
-                bool again = options.Reconnect && !stopping && !o.Final && o.Error != ErrorCode.AuthFailed;
+                var o = new Outcome();
+                try { RunConnection(ref o); }
+                catch (Exception e)
+                {
+                    // A bug (ours or the platform's) must not escape a background thread: that ends the
+                    // app. Report it, and don't retry what would most likely fail the same way.
+                    System.Diagnostics.Trace.WriteLine("EasyRegSession: the session thread failed: " + e);
+                    o.Reason = stopping ? "stopped" : "the session failed: " + e.GetType().Name + ": " + e.Message;
+                    o.Final = true;
+                }
+                bool again = options.Reconnect && !stopping && !o.Final;
                 Raise(new PendingEvent
                 {
                     Kind = EventKind.Disconnected,
@@ -259,9 +282,8 @@ namespace EasyReg.Client
             }
         }
 
-        Outcome RunConnection()
+        void RunConnection(ref Outcome o)
         {
-            var o = new Outcome();
             var c = new TcpClient { NoDelay = true };
             client = c;
             Interlocked.Increment(ref connectAttempts);
@@ -269,11 +291,11 @@ namespace EasyReg.Client
             string where = options.Host + ":" + options.Port;
             try
             {
-                if (stopping) { o.Reason = "stopped"; return o; }
+                if (stopping) { o.Reason = "stopped"; return; }
                 IAsyncResult ar = c.BeginConnect(options.Host, options.Port, null, null);
                 int which = WaitHandle.WaitAny(new[] { ar.AsyncWaitHandle, stopEvent }, options.ConnectTimeoutMs);
-                if (which == 1) { o.Reason = "stopped"; return o; }
-                if (which == WaitHandle.WaitTimeout) { o.Reason = "connecting to " + where + " timed out after " + options.ConnectTimeoutMs + " ms"; return o; }
+                if (which == 1) { o.Reason = "stopped"; return; }
+                if (which == WaitHandle.WaitTimeout) { o.Reason = "connecting to " + where + " timed out after " + options.ConnectTimeoutMs + " ms"; return; }
                 c.EndConnect(ar);
                 c.SendTimeout = options.SendTimeoutMs;
                 c.ReceiveTimeout = options.ConnectTimeoutMs;   // until WELCOME
@@ -290,10 +312,9 @@ namespace EasyReg.Client
                         CameraBlock = options.CameraBlock,
                         RigCamera = options.RigCamera.HasValue ? options.RigCamera.Value.Orthonormalized() : (RigidPose?)null,
                     };
-                    if (!SendLocked(hello, false)) { o.Reason = sendFailure ?? "sending HELLO failed"; return o; }
+                    if (!SendLocked(hello, false)) { o.Reason = sendFailure ?? "sending HELLO failed"; return; }
                 }
                 ReadLoop(c, ref o);
-                return o;
             }
             catch (Exception e) when (e is IOException || e is SocketException || e is ObjectDisposedException || e is InvalidOperationException)
             {
@@ -302,7 +323,6 @@ namespace EasyReg.Client
                 else if (!o.Welcomed && IsTimeout(e)) o.Reason = "no WELCOME from " + where + " within " + options.ConnectTimeoutMs + " ms";
                 else if (IsTimeout(e)) o.Reason = "the server sent nothing for " + options.ServerSilenceTimeoutMs + " ms";
                 else o.Reason = (o.Welcomed ? "connection to " : "connecting to ") + where + " failed: " + Describe(e, 0, null);
-                return o;
             }
             finally
             {
@@ -354,8 +374,9 @@ namespace EasyReg.Client
                 var e = (ErrorMessage)d.Message;
                 o.Error = e.Code;
                 o.Reason = "server ERROR " + e.CodeName + ": " + e.Text;
+                o.Final = IsFinal(e.Code);
                 Raise(new PendingEvent { Kind = EventKind.Error, Payload = e });
-                return false;   // every server ERROR is final; the server closes
+                return false;   // every server ERROR is final for the connection; the server closes
             }
             if (!o.Welcomed)
             {
@@ -421,13 +442,16 @@ namespace EasyReg.Client
             {
                 lock (queueLock)
                 {
-                    bool droppable = e.Kind == EventKind.Pose || e.Kind == EventKind.Status || e.Kind == EventKind.Pong;
-                    if (droppable && queue.Count >= Math.Max(1, options.MaxQueuedEvents))
+                    if (IsDroppable(e.Kind) && queue.Count >= Math.Max(1, options.MaxQueuedEvents))
                     {
+                        // Drop the oldest, not the newest: an app that stalled catches up on fresh poses.
                         Interlocked.Increment(ref droppedEvents);
-                        return;
+                        LinkedListNode<PendingEvent> n = queue.First;
+                        while (n != null && !IsDroppable(n.Value.Kind)) n = n.Next;
+                        if (n == null) return;   // only WELCOME/ERROR/Disconnected queued: drop this one
+                        queue.Remove(n);
                     }
-                    queue.Enqueue(e);
+                    queue.AddLast(e);
                 }
                 return;
             }
@@ -454,6 +478,17 @@ namespace EasyReg.Client
         }
 
         // ---- helpers -------------------------------------------------------------------------
+
+        static bool IsDroppable(EventKind k) { return k == EventKind.Pose || k == EventKind.Status || k == EventKind.Pong; }
+
+        /// <summary>
+        /// ERRORs that retrying cannot fix: a wrong token, and a client/server mismatch (this client
+        /// sends what that server refuses, e.g. a headset HELLO to a viewers-only server).
+        /// </summary>
+        static bool IsFinal(ErrorCode code)
+        {
+            return code == ErrorCode.AuthFailed || code == ErrorCode.UnexpectedMessage || code == ErrorCode.Malformed;
+        }
 
         static bool IsTimeout(Exception e)
         {

@@ -239,7 +239,7 @@ namespace EasyReg.Client
                 case MessageType.Command:
                 {
                     uint c = r.U32("COMMAND code");
-                    if (c < 1 || c > 4) Malformed("COMMAND code " + c + " (1 register, 2 reset, 3 pause, 4 resume)");
+                    if (c < 1 || c > 5) Malformed("COMMAND code " + c + " (1 register, 2 reset, 3 pause, 4 resume, 5 snapshot)");
                     return new CommandMessage { Command = (Command)c };
                 }
                 case MessageType.Ping: return new Ping { ClientTicks = r.I64("PING ticks") };

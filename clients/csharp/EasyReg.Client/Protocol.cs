@@ -88,7 +88,7 @@ namespace EasyReg.Client
     {
         BadMagic = 1, UnsupportedVersion = 2, TooLarge = 3, Malformed = 4, UnknownType = 5,
         AuthFailed = 6, Busy = 7, Timeout = 8, UnexpectedMessage = 9, NoCamera = 10, BadFrame = 11,
-        Internal = 12, ShuttingDown = 13, BadCamera = 14,
+        Internal = 12, ShuttingDown = 13,
     }
 
     public static class ErrorCodes
@@ -97,7 +97,6 @@ namespace EasyReg.Client
         {
             null, "bad_magic", "unsupported_version", "too_large", "malformed", "unknown_type", "auth_failed",
             "busy", "timeout", "unexpected_message", "no_camera", "bad_frame", "internal", "shutting_down",
-            "bad_camera",
         };
 
         /// <summary>The server's snake_case name; "code_N" for a code this build does not know.</summary>
@@ -160,7 +159,8 @@ namespace EasyReg.Client
         None = 0, PoseValid = 1, WorldPose = 2, CatchUp = 4, VelocityValid = 8, Registered = 16,
     }
 
-    public enum Command : uint { RegisterNow = 1, Reset = 2, Pause = 3, Resume = 4 }
+    /// <summary>Snapshot asks the server's picture outputs for the newest frame; it changes nothing.</summary>
+    public enum Command : uint { RegisterNow = 1, Reset = 2, Pause = 3, Resume = 4, Snapshot = 5 }
 
     public static class Commands
     {
@@ -173,6 +173,7 @@ namespace EasyReg.Client
                 case Command.Reset: return "reset";
                 case Command.Pause: return "pause";
                 case Command.Resume: return "resume";
+                case Command.Snapshot: return "snapshot";
             }
             return "command_" + (uint)command;
         }
@@ -185,6 +186,7 @@ namespace EasyReg.Client
                 case "reset": command = Command.Reset; return true;
                 case "pause": command = Command.Pause; return true;
                 case "resume": command = Command.Resume; return true;
+                case "snapshot": command = Command.Snapshot; return true;
             }
             command = 0;
             return false;

@@ -23,7 +23,10 @@ namespace EasyReg.Client
         /// <summary>Headset only: T_rig_camera, mm (AHAT camera → rig), or null (identity).</summary>
         public RigidPose? RigCamera;
 
-        /// <summary>Reconnect after an ERROR or a dropped connection (never after auth_failed or Stop).</summary>
+        /// <summary>
+        /// Reconnect after an ERROR or a dropped connection; never after Stop, nor after auth_failed,
+        /// unexpected_message or malformed (retrying cannot fix them).
+        /// </summary>
         public bool Reconnect = true;
         /// <summary>First reconnect delay; doubles per failed attempt up to MaxReconnectDelayMs, back to this after a WELCOME.</summary>
         public int ReconnectDelayMs = 1000;
@@ -45,7 +48,10 @@ namespace EasyReg.Client
         /// False: raised on the session's reader thread as they arrive.
         /// </summary>
         public bool DeliverOnCallerThread = true;
-        /// <summary>With DeliverOnCallerThread, POSE/STATUS/PONG events beyond this many unpolled ones are dropped (counted).</summary>
+        /// <summary>
+        /// With DeliverOnCallerThread, at most this many unpolled events: beyond it the oldest queued
+        /// POSE/STATUS/PONG is dropped for the new one (counted in DroppedEvents).
+        /// </summary>
         public int MaxQueuedEvents = 1024;
     }
 

@@ -108,7 +108,9 @@ struct ToolPointsMessage {
     RegionFrame frame = RegionFrame::camera;
 };
 
-enum class Command : std::uint32_t { register_now = 1, reset = 2, pause = 3, resume = 4 };
+/// `snapshot` asks every picture sink (serve --snapshots, the web view) for a picture of the
+/// newest frame; it does not change the session.
+enum class Command : std::uint32_t { register_now = 1, reset = 2, pause = 3, resume = 4, snapshot = 5 };
 
 struct CommandMessage {
     Command command = Command::register_now;

@@ -67,9 +67,9 @@ public:
     /// Starts the network thread (and, when it accepts headsets, the processing thread that
     /// runs the core on it) and returns.
     void start();
-    /// Thread-safe and idempotent: closes the session with ERROR shutting_down, lets the core
-    /// pass what is queued to its sinks (recorded, not processed), closes them, joins both
-    /// threads.
+    /// Thread-safe and idempotent: closes the session and every viewer with ERROR
+    /// shutting_down; when it is the frame source, lets the core pass what is queued to its
+    /// sinks (recorded, not processed) and closes them; joins its threads.
     void stop();
     [[nodiscard]] ServerStats stats() const;
     [[nodiscard]] std::size_t viewers_connected() const;

@@ -43,8 +43,9 @@ public:
     /// Thread-safe: a status event from outside the loop (a source, a sink's failure) for
     /// every sink, in order with the loop's own.
     void report(StatusEvent event, std::uint64_t connection = 0);
-    /// Thread-safe: an input event from outside the source (a viewer's region or command),
-    /// applied before the loop's next batch as the current headset session's.
+    /// Thread-safe: an input event from outside the source (a viewer's region or command with
+    /// frames from hl2ss or a replay), applied after the loop's current batch as the current
+    /// headset session's.
     void submit(SessionEvent event);
 
     [[nodiscard]] SessionCounts counts() const;           ///< the current headset session

@@ -31,6 +31,9 @@ struct SessionFrame {
     std::optional<Pose> T_camera_model_truth;   ///< ground truth, when the source knows it
     std::shared_ptr<const CameraModel> camera;  ///< the camera the frame was processed with
     Pose T_rig_camera = Pose::Identity();
+    std::optional<DepthCorrection> correction;  ///< in force for this frame (camera frame)
+    Region region;                              ///< the user's region, in `region_frame`
+    RegionFrame region_frame = RegionFrame::camera;
 };
 
 class SessionSink {

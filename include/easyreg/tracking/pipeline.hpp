@@ -85,6 +85,9 @@ struct FrameResult {
     bool registered = false;       ///< global registration ran on this frame
     double registration_ms = 0;    ///< its time, when it ran
     double processing_ms = 0;      ///< the whole frame
+    /// The pose the gate refused on this frame (a registration candidate or a tracking step),
+    /// for pictures of why it was refused; never a pose to use (T_camera_model is identity).
+    std::optional<Pose> refused_T_camera_model;
 };
 
 /// Counts over the session, for status lines and reports.
@@ -112,6 +115,8 @@ public:
     void set_region(const Region& region, RegionFrame frame);
     void set_correction(std::optional<DepthCorrection> correction) { correction_ = std::move(correction); }
     [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
+    [[nodiscard]] const Region& region() const { return region_; }
+    [[nodiscard]] RegionFrame region_frame() const { return region_frame_; }
     /// Fits the region-specific depth correction from tool-traced points against `frame`'s
     /// raw surface and adopts it. The region is the sphere around the points grown by
     /// `correction_region_margin_mm`. Throws std::invalid_argument when it cannot (world-frame points and
