@@ -19,8 +19,9 @@ add_executable(easyreg
   cmd_replay.cpp
   cmd_import_hl2ss.cpp
   igtl_options.cpp
+  view_options.cpp
 )
-target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset
+target_link_libraries(easyreg PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_view easyreg_sim_headset
   CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX benchmark::benchmark)
 target_compile_definitions(easyreg PRIVATE
   EASYREG_VERSION="${PROJECT_VERSION}"

@@ -2,12 +2,15 @@
 // `serve` runs; a recording made by `serve --record` replays to the served poses.
 #include <spdlog/spdlog.h>
 
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <thread>
 
 #include "cli_common.hpp"
 #include "igtl_options.hpp"
+#include "view_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/net/log_sink.hpp"
@@ -28,10 +31,27 @@ struct ReplayArgs {
     std::vector<double> roi;
     bool realtime = false, all_frames = false;
     IgtlArgs igtl;
+    ViewArgs view;
     int port = -1;  ///< viewers (display apps) on our protocol
     std::string bind = "127.0.0.1", token;
     double wait_for_viewer_s = 0.0;
 };
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_replay_signal(int sig) {
+    g_stop = true;
+    std::signal(sig, SIG_DFL);
+}
+
+/// With the web view the replay's last frame stays on the page (and its controls, for a
+/// step back into nothing, say so) until the user ends it.
+void keep_web_view_until_stopped(const Views& views) {
+    if (!views.web) return;
+    spdlog::info("the replay has ended; the web view stays on port {} until Ctrl-C", views.web->port());
+    std::signal(SIGINT, on_replay_signal);
+    std::signal(SIGTERM, on_replay_signal);
+    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+}
 
 /// `--port`: the protocol port for viewers only; the recording is the frame source.
 std::unique_ptr<net::Server> start_viewer_server(const ReplayArgs& a, net::SessionConfig config, session::SessionCore& core,
@@ -65,7 +85,9 @@ int run_replay(const ReplayArgs& a) {
     if (!a.config.empty()) net::apply_config_file(a.config, config);
     if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
     // Reviewing a recording in Slicer or a display app is watching it: paced by its own timestamps.
-    const bool paced = a.realtime || a.igtl.enabled() || a.port >= 0;
+    const bool paced = a.realtime || a.igtl.enabled() || a.port >= 0 || a.view.web_enabled();
+    // The web view's play/pause/step drive an .ereg replay.
+    const auto playback = a.view.web_enabled() ? std::make_shared<session::PlaybackControl>() : nullptr;
     std::unique_ptr<session::FrameSource> source;
     std::shared_ptr<const CameraModel> camera;
     std::optional<Pose> T_rig_camera;
@@ -77,7 +99,7 @@ int run_replay(const ReplayArgs& a) {
         camera = h->calibration().camera;
         source = std::move(h);
     } else {
-        auto r = std::make_unique<session::RecordingSource>(a.recording, session::RecordingSourceOptions{paced, a.all_frames});
+        auto r = std::make_unique<session::RecordingSource>(a.recording, session::RecordingSourceOptions{paced, a.all_frames, playback});
         camera = r->camera();
         T_rig_camera = r->T_rig_camera();
         ereg = r.get();
@@ -95,12 +117,15 @@ int run_replay(const ReplayArgs& a) {
     core.add_sink(report, {"report", 16});
     if (!a.poses.empty()) core.add_sink(std::make_shared<session::PosesJsonlSink>(a.poses), {"poses", 16});
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
+    const Views views = attach_views(core, a.view, model, a.token, "replay", std::filesystem::path(a.model).filename().string(),
+                                     ereg ? playback : nullptr);
     const auto viewers = start_viewer_server(a, config, core, model);
 
     const auto t0 = std::chrono::steady_clock::now();
     core.run(*source);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (viewers) viewers->stop();
+    keep_web_view_until_stopped(views);
 
     if (ereg && ereg->damage().any()) spdlog::warn("{}: {}", a.recording, ereg->damage().describe());
     for (const auto& c : core.sink_counts())
@@ -142,11 +167,13 @@ void register_replay(CLI::App& app) {
                     "for an hl2ss recording (rm_depth_ahat.bin): the device's hl2ss calibration folder")
         ->check(CLI::ExistingDirectory);
     add_igtl_options(*cmd, args->igtl);
+    add_view_options(*cmd, args->view);
     cmd->add_option("--port", args->port, "serve viewers (display apps, docs/protocol.md) on this TCP port; paces the "
                                           "replay in real time")->check(CLI::Range(0, 65535));
     cmd->add_option("--bind", args->bind, "with --port: address to listen on; beyond loopback a --token is required")
         ->capture_default_str();
-    cmd->add_option("--token", args->token, "with --port: shared secret viewers must send in HELLO");
+    cmd->add_option("--token", args->token, "with --port or --ui-port beyond loopback: the shared secret viewers and the "
+                                            "web view's page must send");
     cmd->add_option("--wait-for-viewer", args->wait_for_viewer_s, "with --port: wait up to this long for a viewer before "
                                                                   "the first frame")->check(CLI::NonNegativeNumber);
     cmd->callback([args] { run_guarded("replay", [&] { return run_replay(*args); }); });

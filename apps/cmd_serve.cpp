@@ -10,6 +10,7 @@
 
 #include "cli_common.hpp"
 #include "igtl_options.hpp"
+#include "view_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/net/hl2ss_source.hpp"
 #include "easyreg/net/log_sink.hpp"
@@ -31,6 +32,7 @@ struct ServeArgs {
     int port = 9100;
     double max_seconds = 0.0;
     IgtlArgs igtl;
+    ViewArgs view;
     std::string hl2ss, hl2ss_calibration;
     int hl2ss_port = 3804, hl2ss_divisor = 1;
 };
@@ -91,6 +93,10 @@ int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::Rec
     return kOk;
 }
 
+void log_snapshots(const Views& views, const std::string& dir) {
+    if (views.snapshots) spdlog::info("snapshots: {} pictures in {}", views.snapshots->written(), dir);
+}
+
 int run_serve(const ServeArgs& a) {
     net::SessionConfig config;
     if (!a.config.empty()) apply_config_file(a.config, config);
@@ -116,6 +122,7 @@ int run_serve(const ServeArgs& a) {
     }
 
     const auto igtl_sink = attach_igtl(core, a.igtl, model);
+    const Views views = attach_views(core, a.view, model, a.token, "serve", std::filesystem::path(a.model).filename().string());
     net::ServerConfig& sc = config.server;
     sc.bind = a.bind;
     sc.port = a.port;
@@ -125,7 +132,11 @@ int run_serve(const ServeArgs& a) {
     sc.camera_width = camera->width();
     sc.camera_height = camera->height();
     sc.camera_is_bundled = a.camera.empty();
-    if (!a.hl2ss.empty()) return run_hl2ss(a, core, recorder.get(), sc);
+    if (!a.hl2ss.empty()) {
+        const int rc = run_hl2ss(a, core, recorder.get(), sc);
+        log_snapshots(views, a.view.snapshots);
+        return rc;
+    }
     std::unique_ptr<net::Server> server;
     try {
         server = std::make_unique<net::Server>(sc, core);
@@ -154,6 +165,7 @@ int run_serve(const ServeArgs& a) {
             spdlog::warn("sink {}: {} frames delivered, {} dropped (it fell behind), {} failures", c.name, c.frames_delivered,
                          c.frames_dropped, c.failures);
     if (recorder) spdlog::info("recording {} closed: {} frames", a.record, recorder->frames_recorded());
+    log_snapshots(views, a.view.snapshots);
     return kOk;
 }
 
@@ -179,6 +191,7 @@ void register_serve(CLI::App& app) {
     cmd->add_option("--max-seconds", args->max_seconds, "stop after this long (0: until SIGINT/SIGTERM)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
     add_igtl_options(*cmd, args->igtl);
+    add_view_options(*cmd, args->view);
     cmd->add_option("--hl2ss", args->hl2ss, "take AHAT frames from the stock hl2ss app on the headset at this address, "
                                            "instead of listening for our protocol (docs/hl2ss.md)");
     cmd->add_option("--hl2ss-port", args->hl2ss_port, "hl2ss's RM Depth AHAT port")->capture_default_str()

@@ -4,7 +4,9 @@
 # a simulated HoloLens 2 (`easyreg simulate --connect`: the real AHAT unit-ray table, the
 # sensor model, the anatomy moving up to 100 mm/s and 30 deg/s, the head moving too) that
 # marks the region, traces tool points for the depth correction, streams 10 s of 45 Hz AHAT
-# frames and scores every POSE it gets back against ground truth. Outputs go to ./out/.
+# frames and scores every POSE it gets back against ground truth. Outputs go to ./out/, with a
+# picture of what the server saw at each registration and state change in out/snapshots/
+# (docs/visual-check.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
@@ -13,8 +15,9 @@ easyreg=./build/apps/easyreg
 mkdir -p out
 "$easyreg" prepare data/spine_lumbar_L1-L5_vhm.ply -o out/spine_model.ply --points 5000
 
-# The server on a free loopback port, recording the session.
-"$easyreg" serve --model out/spine_model.ply --port 0 --record out/served_session.ereg > out/serve.log 2>&1 &
+# The server on a free loopback port, recording the session and writing snapshots.
+rm -rf out/snapshots
+"$easyreg" serve --model out/spine_model.ply --port 0 --record out/served_session.ereg --snapshots out/snapshots > out/serve.log 2>&1 &
 server=$!
 trap 'kill "$server" 2>/dev/null || true' EXIT
 port=""
@@ -34,3 +37,5 @@ trap - EXIT
 echo "--- server log (out/serve.log) ---"
 cat out/serve.log
 "$easyreg" inspect out/served_session.ereg
+echo "--- snapshots (out/snapshots/, docs/visual-check.md) ---"
+ls out/snapshots

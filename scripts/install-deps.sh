@@ -12,6 +12,8 @@ packages=(
   openigtlink-examples # OpenIGTLink's own example clients, built by the tests as a peer
   opencv-doc   # OpenCV's chessboard photographs, used by the calibration tests
   mono-mcs mono-runtime  # compile and run the C# client library (clients/csharp) in its tests
+  libcpp-httplib-dev     # the live web view's HTTP server (serve --ui-port)
+  chromium chromium-driver python3-selenium  # the web view's test in a real browser
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.
 if [[ "${EASYREG_WITH_OPEN3D:-0}" == "1" ]]; then packages+=(libopen3d-dev); fi

@@ -148,6 +148,25 @@ add_library(easyreg_igtl STATIC igtl/igtl_messages.cpp igtl/igtl_sink.cpp)
 target_link_libraries(easyreg_igtl PUBLIC easyreg_session PRIVATE easyreg_net easyreg_openigtlink_lib)
 target_compile_options(easyreg_igtl PRIVATE ${EASYREG_WARNINGS})
 
+# Pictures of the session (snapshots) and the live web view: OpenCV draws and encodes inside
+# the .cpp files, cpp-httplib serves (Debian's libcpp-httplib-dev); the page is embedded.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+set(web_sources ${PROJECT_SOURCE_DIR}/web/index.html ${PROJECT_SOURCE_DIR}/web/app.js ${PROJECT_SOURCE_DIR}/web/style.css)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${PROJECT_SOURCE_DIR}/web -DOUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+  DEPENDS ${web_sources} ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+  COMMENT "Embedding the web view's page")
+add_library(easyreg_view STATIC view/overlay.cpp view/frame_pictures.cpp view/snapshot_sink.cpp view/web_state.cpp
+  view/web_view.cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
+target_link_libraries(easyreg_view PUBLIC easyreg_session easyreg_net
+  PRIVATE easyreg_io opencv_core opencv_imgproc opencv_imgcodecs PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json)
+target_include_directories(easyreg_view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/view)
+target_include_directories(easyreg_view SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_options(easyreg_view PRIVATE ${EASYREG_WARNINGS})
+
 # Test and demo harness (never in the server): a simulated HoloLens 2 over a real socket.
 add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_source.cpp sim/hl2ss_emulator.cpp)
 target_link_libraries(easyreg_sim_headset PUBLIC easyreg_sim easyreg_net easyreg_session)

@@ -23,8 +23,9 @@ add_executable(easyreg_tests
   test_protocol.cpp
   test_server.cpp
   test_session.cpp
-  test_viewers.cpp)
-target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol
+  test_viewers.cpp
+  test_overlay.cpp)
+target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol easyreg_view
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(easyreg_tests PRIVATE
@@ -76,4 +77,17 @@ if(EASYREG_MCS AND EASYREG_MONO)
   gtest_discover_tests(easyreg_csharp_tests DISCOVERY_TIMEOUT 60)
 else()
   message(WARNING "Mono (mcs, mono) not found: the C# client library's tests are not built (scripts/install-deps.sh installs it)")
+endif()
+
+# The live web view in a real browser: Debian's chromium, chromium-driver and python3-selenium
+# (scripts/install-deps.sh) drive the page against `serve --ui-port` during a simulated session.
+# Serial: its 2-second windows are about what a user sees, not what a loaded CI machine can do.
+if(EXISTS /usr/bin/chromium AND EXISTS /usr/bin/chromedriver)
+  add_test(NAME WebView.InARealBrowser
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/browser/test_web_view.py
+                   --easyreg $<TARGET_FILE:easyreg> --model ${PROJECT_SOURCE_DIR}/data/spine_lumbar_L1-L5_vhm.ply
+                   --scenario ${PROJECT_SOURCE_DIR}/data/scenarios/moving.json --artifacts ${PROJECT_BINARY_DIR}/test-artifacts/web-view)
+  set_tests_properties(WebView.InARealBrowser PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+else()
+  message(WARNING "chromium/chromedriver not found: the web view's browser test is not registered (scripts/install-deps.sh installs them)")
 endif()

@@ -32,8 +32,49 @@ RecordingSource::RecordingSource(const std::filesystem::path& recording, Recordi
     }
 }
 
-SourceBatch RecordingSource::take(std::chrono::milliseconds) {
+void PlaybackControl::play() {
+    {
+        std::lock_guard lock(mutex_);
+        playing_ = true;
+    }
+    cv_.notify_all();
+}
+
+void PlaybackControl::pause() {
+    std::lock_guard lock(mutex_);
+    playing_ = false;
+    steps_ = 0;
+}
+
+void PlaybackControl::step() {
+    {
+        std::lock_guard lock(mutex_);
+        playing_ = false;
+        ++steps_;
+    }
+    cv_.notify_all();
+}
+
+bool PlaybackControl::playing() const {
+    std::lock_guard lock(mutex_);
+    return playing_;
+}
+
+bool PlaybackControl::wait_turn(std::chrono::milliseconds timeout, bool& waited) {
+    std::unique_lock lock(mutex_);
+    waited = !playing_;
+    if (!cv_.wait_for(lock, timeout, [&] { return playing_ || steps_ > 0; })) return false;
+    if (!playing_) --steps_;
+    return true;
+}
+
+SourceBatch RecordingSource::take(std::chrono::milliseconds timeout) {
     SourceBatch batch;
+    if (options_.playback) {
+        bool waited = false;
+        if (!options_.playback->wait_turn(timeout, waited)) return batch;  // paused: nothing yet
+        if (waited || !options_.playback->playing()) pacer_.restart();
+    }
     auto rec = reader_.next();
     // Events before this record (or, at the end, the ones after the last record).
     for (; next_event_ < events_.size() && (!rec || events_[next_event_].before_frame <= index_); ++next_event_)

@@ -106,10 +106,10 @@ std::vector<SinkCounts> SessionCore::sink_counts() const {
 
 void SessionCore::apply(const SourceEvent& e) {
     for (auto& s : sinks_) s->push(detail::EventItem{e.event, e.connection}, blocking_);
-    const TrackingState before = pipeline_.state();
     apply_event(e);
-    if (pipeline_.state() != before) {
-        emit_status(StateChanged{before, pipeline_.state(), PoseReason::none, 0, 0}, e.connection);
+    if (pipeline_.state() != reported_state_) {
+        emit_status(StateChanged{reported_state_, pipeline_.state(), PoseReason::none, 0, 0}, e.connection);
+        reported_state_ = pipeline_.state();
         std::lock_guard lock(counts_mutex_);
         counts_.state = lifetime_.state = pipeline_.state();
     }
@@ -217,7 +217,6 @@ void SessionCore::finish_frame(const SessionFrame& out, bool processed) {
 
 void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint64_t connection) {
     check_ticks(frame, connection);
-    const TrackingState before = pipeline_.state();
     fit_pending_tool_points(frame);  // before the frame, so it registers on the corrected surface
     out.correction = pipeline_.correction();
     out.result = pipeline_.process(frame);
@@ -234,7 +233,12 @@ void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint6
         if (!out.catch_up && !r.registered) latency_window_ms_.push_back(out.latency_ms);
     }
     if (r.registered && r.pose_valid) emit_status(Registered{r.registration_ms, r.frame_sequence, r.rmse_mm}, connection);
-    if (r.state != before) emit_status(StateChanged{before, r.state, r.reason, r.frame_sequence, r.host_ticks}, connection);
+    // Against what the users were last told, not the pipeline's own state: a paused session's
+    // frames say LOST while the pipeline keeps its track, and that is one change, not one per frame.
+    if (r.state != reported_state_) {
+        emit_status(StateChanged{reported_state_, r.state, r.reason, r.frame_sequence, r.host_ticks}, connection);
+        reported_state_ = r.state;
+    }
 }
 
 void SessionCore::check_ticks(const Frame& frame, std::uint64_t connection) {

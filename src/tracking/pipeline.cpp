@@ -236,7 +236,9 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     // stride so the support the gate compares against is counted the way tracking counts it.
     const PointCloud near = crop_to_model_box(scene, model_box_, g.T_camera_model, params_.box_margin_mm);
     const RefineResult r = refine(*model_target_, near, g.T_camera_model, refinement_params());
-    out.T_camera_model = r.T_camera_model;
+    out.T_camera_model = r.T_camera_model;  // what a refusal's picture shows, with its figures
+    out.rmse_mm = r.rmse_mm;
+    out.inlier_fraction = r.inlier_fraction;
     if (r.rmse_mm > params_.max_registration_rmse_mm || r.inlier_fraction < params_.gate.min_inlier_fraction ||
         r.ill_conditioned)
         return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse

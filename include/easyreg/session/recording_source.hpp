@@ -4,6 +4,8 @@
 // had dropped are handed over flagged, so the core drops them too and a replay reproduces
 // the served poses.
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -15,9 +17,28 @@
 
 namespace easyreg::session {
 
+/// Play, pause and single steps of a replay, from another thread (the web view's page).
+class PlaybackControl {
+public:
+    void play();
+    void pause();
+    void step();  ///< one more frame, then paused
+    [[nodiscard]] bool playing() const;
+    /// Waits while paused, up to `timeout`: true when the next frame may go; `waited` says
+    /// whether it had to wait (the pacer then starts its clock over).
+    [[nodiscard]] bool wait_turn(std::chrono::milliseconds timeout, bool& waited);
+
+private:
+    mutable std::mutex mutex_;
+    std::condition_variable cv_;
+    bool playing_ = true;
+    int steps_ = 0;
+};
+
 struct RecordingSourceOptions {
     bool realtime = false;    ///< pace frames by their host timestamps
     bool all_frames = false;  ///< process the frames the recording server dropped too
+    std::shared_ptr<PlaybackControl> playback;  ///< optional: pause/step from outside
 };
 
 class RecordingSource : public FrameSource {

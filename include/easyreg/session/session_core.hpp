@@ -96,6 +96,7 @@ private:
     std::mutex submitted_mutex_;
     std::vector<SessionEvent> submitted_;
     std::string camera_source_, camera_warning_;
+    TrackingState reported_state_ = TrackingState::searching;  ///< the last StateChanged said this
 };
 
 }  // namespace easyreg::session

@@ -40,6 +40,8 @@ struct SourceBatch {
 class TimestampPacer {
 public:
     void wait(std::int64_t host_ticks);
+    /// After a pause: the next frame plays at once and the clock counts from it.
+    void restart() { first_ticks_.reset(); }
 
 private:
     std::optional<std::int64_t> first_ticks_;
