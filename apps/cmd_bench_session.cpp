@@ -28,6 +28,7 @@
 #include "easyreg/core/ticks.hpp"
 #include "easyreg/sim/hl2ss_emulator.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
+#include "easyreg/view/web_view.hpp"
 #include "easyreg/sim/scenario.hpp"
 
 namespace easyreg::cli {
@@ -38,6 +39,7 @@ struct BenchSessionArgs {
     int runs = 3, frames = -1;
     bool igtl_stress = false, hl2ss = false;
     int hl2ss_divisor = 1;
+    int ui_port = -1;  ///< the web view on this port, to measure the path with a page open
 };
 
 /// Scores what the session core made of an hl2ss stream: frames are matched to the scenario's
@@ -194,6 +196,15 @@ int run_bench_session(const BenchSessionArgs& a) {
     config.model_points = static_cast<std::uint32_t>(model.size());
     std::unique_ptr<IgtlStress> stress;
     if (a.igtl_stress) stress = std::make_unique<IgtlStress>(core, model);
+    std::unique_ptr<view::WebView> web;
+    if (a.ui_port >= 0) {
+        view::WebViewConfig wc;
+        wc.port = a.ui_port;
+        wc.model_name = std::filesystem::path(a.model).filename().string();
+        web = std::make_unique<view::WebView>(wc, core, model);
+        web->start();
+        std::cout << "web view on http://127.0.0.1:" << web->port() << "/" << std::endl;
+    }
     net::Server server(config, core);
     server.start();
     spdlog::set_level(spdlog::level::warn);  // the server's status lines would drown the table
@@ -251,6 +262,8 @@ void register_bench_session(CLI::App& bench) {
     cmd->add_option("--runs", args->runs, "sessions to play")->capture_default_str()->check(CLI::Range(1, 100));
     cmd->add_option("--frames", args->frames, "frames per session (overrides the scenario)")->check(CLI::Range(1, 1000000));
     cmd->add_option("--json", args->json, "write every run's report and the medians");
+    cmd->add_option("--ui-port", args->ui_port, "also serve the web view (docs/visual-check.md) on this loopback port, to "
+                                               "measure the served path with a page open")->check(CLI::Range(0, 65535));
     cmd->add_flag("--hl2ss", args->hl2ss, "the serve --hl2ss path instead: an emulated hl2ss AHAT server, the live hl2ss "
                                           "source (no region, no tool points: hl2ss carries none)");
     cmd->add_option("--hl2ss-divisor", args->hl2ss_divisor, "with --hl2ss: every N-th frame")->check(CLI::Range(1, 255));

@@ -46,12 +46,17 @@ cv::Mat stretched_brightness(const Frame& f) {
         lo = at(0.02);
         hi = std::max(lo + 1.0, at(0.98));
     }
+    // A table over the stretched range: the web view draws ~10 of these a second beside tracking.
+    constexpr int kSteps = 1024;
+    std::array<std::uint8_t, kSteps + 1> lut{};
+    for (int i = 0; i <= kSteps; ++i) lut[i] = static_cast<std::uint8_t>(std::lround(255.0 * std::sqrt(static_cast<double>(i) / kSteps)));
+    const double to_step = kSteps / (hi - lo);
     cv::Mat gray(f.height, f.width, CV_8UC1);
-    for (int v = 0; v < f.height; ++v)
-        for (int u = 0; u < f.width; ++u) {
-            const double x = std::clamp((f.active_brightness[static_cast<std::size_t>(v) * f.width + u] - lo) / (hi - lo), 0.0, 1.0);
-            gray.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(std::lround(255.0 * std::sqrt(x)));
-        }
+    auto* out = gray.ptr<std::uint8_t>(0);
+    for (std::size_t i = 0; i < f.pixel_count(); ++i) {
+        const double x = (f.active_brightness[i] - lo) * to_step;
+        out[i] = lut[static_cast<std::size_t>(std::clamp(x, 0.0, static_cast<double>(kSteps)))];
+    }
     cv::Mat rgb;
     cv::cvtColor(gray, rgb, cv::COLOR_GRAY2RGB);
     return rgb;
