@@ -214,6 +214,45 @@ TEST(Icp, FlatPatchIsFlaggedIllConditionedAndBoneIsNot) {
     EXPECT_FALSE(rb.ill_conditioned) << "conditioning " << rb.conditioning;
 }
 
+/// The conditioning of a converged fit of `cloud` against itself (seen from +z, as a camera
+/// would: only the points facing it).
+IcpResult self_fit(const PointCloud& cloud) {
+    PointCloud seen;
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+        if (cloud.normals[i].z() < -0.1) {
+            seen.points.push_back(cloud.points[i]);
+            seen.normals.push_back(cloud.normals[i]);
+        }
+    const IcpTarget target(seen);
+    return icp(target, seen, Pose::Identity(), params_for(IcpMethod::robust_point_to_plane));
+}
+
+TEST(Icp, CylinderAndSphereCapAreIllConditioned) {
+    // A 20 mm radius, 120 mm long cylinder: its axis and its roll are free.
+    PointCloud cylinder;
+    for (int i = 0; i < 60; ++i)
+        for (int k = 0; k < 72; ++k) {
+            const double a = k * 2 * M_PI / 72;
+            cylinder.points.emplace_back(i * 2.0, 20 * std::cos(a), 500 + 20 * std::sin(a));
+            cylinder.normals.emplace_back(0, std::cos(a), std::sin(a));
+        }
+    const IcpResult c = self_fit(cylinder);
+    EXPECT_TRUE(c.ill_conditioned) << "conditioning " << c.conditioning;
+    EXPECT_LT(c.conditioning, 1e-3);
+    // A 40 mm sphere's camera-facing cap: every rotation about its centre is free.
+    PointCloud sphere;
+    for (int i = 1; i < 40; ++i)
+        for (int k = 0; k < 72; ++k) {
+            const double th = i * M_PI / 40, ph = k * 2 * M_PI / 72;
+            const Vec3 n(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+            sphere.points.push_back(Vec3(0, 0, 500) + 40 * n);
+            sphere.normals.push_back(n);
+        }
+    const IcpResult sp = self_fit(sphere);
+    EXPECT_TRUE(sp.ill_conditioned) << "conditioning " << sp.conditioning;
+    EXPECT_LT(sp.conditioning, 1e-3);
+}
+
 // A thin shell (a 70-degree cap of a 40 mm sphere, its inner wall 1.5 mm in): thin bone in miniature.
 PointCloud thin_shell(double spacing_deg) {
     PointCloud c;

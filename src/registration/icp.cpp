@@ -233,6 +233,11 @@ IcpParams tracking_params(IcpMethod m) {
     p.max_iterations = 30;
     p.convergence_mm = 0.01;  // a tenth of the AHAT noise floor's effect on the pose
     p.max_source_points = 2500;  // more adds cost, not accuracy (error ~ σ/√n is far below σ)
+    // One thread: on 2 cores a second one gained nothing in the median and, whenever anything
+    // else ran (a browser, a slow disk's sink, rendering), made each frame wait for a core at
+    // the loop's barrier: p99 8 -> 16 ms with the web view open, 10 ms single-threaded
+    // (docs/benchmarks.md, "The web view").
+    p.parallel_pairs = false;
     return p;
 }
 

@@ -83,7 +83,7 @@ void find_pairs(const IcpTarget& target, const IcpSource& source, const Pose& T,
     slot.resize(static_cast<std::size_t>(n));
     state.assign(static_cast<std::size_t>(n), 0);  // 0 skipped, 1 used, 2 paired
     nn_res.assign(static_cast<std::size_t>(n), p.max_pair_distance_mm);
-#pragma omp parallel for schedule(static) if (n > 400)
+#pragma omp parallel for schedule(static) if (p.parallel_pairs && n > 400)
     for (int i = 0; i < n; ++i) {
         const Vec3 pt = T * source.points[i];
         Vec3 ns = Vec3::Zero();

@@ -53,6 +53,8 @@ struct IcpParams {
     double sparse_mu_growth = 1.2;
     int sparse_admm_iterations = 30;
     int max_source_points = 0;        ///< 0: all; else an evenly strided subset of the source
+    /// Search the pairs on every core (OpenMP). The results are the same either way.
+    bool parallel_pairs = true;
     bool skip_back_facing_source = false;  ///< target frame is a camera at its origin: source
                                            ///< points whose normal faces away are not used
     // Quality (not the optimisation): pairs within inlier_distance_mm are inliers; the pose is
@@ -121,7 +123,8 @@ enum class IcpMethod {
 /// Frame-to-frame tracking settings for a method, from the previous frame's pose: pairs within
 /// 10 mm (the anatomy moves at most a few mm between 45 Hz frames), normals within 60 deg (the
 /// camera-facing scene never pairs with the far side of thin bone), 30 iterations, steps
-/// below 0.01 mm end it, and at most 2,500 scene points (an even stride) take part.
+/// below 0.01 mm end it, and at most 2,500 scene points (an even stride) take part, on one
+/// thread (a tracking frame must not wait for a second core that something else holds).
 [[nodiscard]] IcpParams tracking_params(IcpMethod method);
 
 /// Refinement after global registration, on the model's structure: robust point-to-plane
