@@ -5,6 +5,7 @@
 
 #include "easyreg/io/recording.hpp"
 #include "easyreg/io/recording_summary.hpp"
+#include "easyreg/session/recording_source.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -156,6 +157,40 @@ TEST(Recording, SummaryReportsRateAndPixels) {
     EXPECT_EQ(s.sequence_gaps, 0u);
     // numbered_frame's depths cycle through 0..4095: 4089 of 4096 values are valid.
     EXPECT_NEAR(s.valid_pixel_fraction, 4089.0 / 4096.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace easyreg
+
+namespace easyreg {
+namespace {
+
+/// The web view's play / pause / step on a replay: paused, the source hands over nothing;
+/// a step hands over exactly one frame; play resumes in order.
+TEST(RecordingSource, PlaybackPausesStepsAndPlays) {
+    test::TempDir dir;
+    const auto path = write_recording(dir, 6);
+    auto playback = std::make_shared<session::PlaybackControl>();
+    session::RecordingSource source(path, {false, false, playback});
+    auto frames_in = [](const session::SourceBatch& b) {
+        std::vector<std::uint64_t> seq;
+        for (const auto& item : b.items)
+            if (const auto* f = std::get_if<session::SourceFrame>(&item)) seq.push_back(f->frame.sequence);
+        return seq;
+    };
+    EXPECT_EQ(frames_in(source.take(std::chrono::milliseconds(50))), std::vector<std::uint64_t>{100});
+    playback->pause();
+    EXPECT_FALSE(playback->playing());
+    EXPECT_TRUE(frames_in(source.take(std::chrono::milliseconds(50))).empty());
+    EXPECT_TRUE(frames_in(source.take(std::chrono::milliseconds(50))).empty());
+    playback->step();
+    EXPECT_EQ(frames_in(source.take(std::chrono::milliseconds(50))), std::vector<std::uint64_t>{101});
+    EXPECT_TRUE(frames_in(source.take(std::chrono::milliseconds(50))).empty()) << "a step is one frame";
+    playback->play();
+    std::vector<std::uint64_t> rest;
+    for (int i = 0; i < 6; ++i)
+        for (auto s : frames_in(source.take(std::chrono::milliseconds(50)))) rest.push_back(s);
+    EXPECT_EQ(rest, (std::vector<std::uint64_t>{102, 103, 104, 105}));
 }
 
 }  // namespace
