@@ -6,7 +6,11 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
+#include <csignal>
 #include <iostream>
+#include <thread>
 
 #include "easyreg/io/camera_io.hpp"
 #include "easyreg/core/errors.hpp"
@@ -15,6 +19,12 @@ namespace easyreg::cli {
 
 namespace {
 int g_exit_code = kOk;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int sig) {
+    g_stop = true;
+    std::signal(sig, SIG_DFL);
+}
 
 int report(const std::string& command, const std::exception& e, int code) {
     std::cerr << "easyreg " << command << ": error: " << e.what() << "\n";
@@ -61,6 +71,21 @@ std::unique_ptr<CameraModel> load_camera_or_default(const std::string& camera_pa
     const auto table = bundled_data_dir() / "ahat" / "ahat_lut_sttar.npy";
     spdlog::debug("camera: bundled AHAT unit-ray table {}", table.string());
     return load_camera(table);
+}
+
+void install_stop_signals() {
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+}
+
+bool wait_for_stop(double max_seconds) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!g_stop) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (max_seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > max_seconds)
+            return false;
+    }
+    return true;
 }
 
 }  // namespace easyreg::cli

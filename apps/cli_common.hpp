@@ -41,6 +41,12 @@ std::unique_ptr<CameraModel> load_camera_or_default(const std::string& camera_pa
 /// Where the bundled data lives (installed share/easyreg, or the source tree's data/).
 std::filesystem::path bundled_data_dir();
 
+/// SIGINT and SIGTERM ask a running command to stop (a second one ends it at once, so a
+/// shutdown that hangs can still be interrupted). Call before starting threads.
+void install_stop_signals();
+/// Waits for a stop signal, or `max_seconds` (0: no limit); true when a signal came.
+bool wait_for_stop(double max_seconds = 0.0);
+
 void register_prepare(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_inspect(CLI::App& app);

@@ -2,8 +2,6 @@
 // `serve` runs; a recording made by `serve --record` replays to the served poses.
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <thread>
@@ -37,20 +35,13 @@ struct ReplayArgs {
     double wait_for_viewer_s = 0.0;
 };
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_replay_signal(int sig) {
-    g_stop = true;
-    std::signal(sig, SIG_DFL);
-}
-
 /// With the web view the replay's last frame stays on the page (and its controls, for a
 /// step back into nothing, say so) until the user ends it.
 void keep_web_view_until_stopped(const Views& views) {
     if (!views.web) return;
     spdlog::info("the replay has ended; the web view stays on port {} until Ctrl-C", views.web->port());
-    std::signal(SIGINT, on_replay_signal);
-    std::signal(SIGTERM, on_replay_signal);
-    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    install_stop_signals();
+    wait_for_stop();
 }
 
 /// `--port`: the protocol port for viewers only; the recording is the frame source.

@@ -2,8 +2,6 @@
 // registers the anatomy, tracks it every frame and streams poses back (docs/protocol.md).
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -21,12 +19,6 @@
 namespace easyreg::cli {
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int sig) {
-    g_stop = true;
-    std::signal(sig, SIG_DFL);  // a second Ctrl-C ends a shutdown that hangs
-}
-
 struct ServeArgs {
     std::string model, bind = "127.0.0.1", token, camera, correction, record, config;
     int port = 9100;
@@ -36,16 +28,6 @@ struct ServeArgs {
     std::string hl2ss, hl2ss_calibration;
     int hl2ss_port = 3804, hl2ss_divisor = 1;
 };
-
-bool wait_for_stop(double max_seconds) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!g_stop) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        if (max_seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > max_seconds)
-            return false;
-    }
-    return true;
-}
 
 /// `serve --hl2ss HOST`: the headset's stock hl2ss app as the source (docs/hl2ss.md); the
 /// protocol port serves viewers only (a display app on the headset).
@@ -73,8 +55,7 @@ int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::Rec
     } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
     }
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    install_stop_signals();
     viewers->start();
     std::thread processing([&] { core.run(source); });
     spdlog::info("taking AHAT frames from hl2ss at {}:{}{}; viewers on {}:{}", a.hl2ss, a.hl2ss_port,
@@ -143,17 +124,11 @@ int run_serve(const ServeArgs& a) {
     } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
     }
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    install_stop_signals();
     server->start();
     spdlog::info("listening on {}:{}{}{}", a.bind, server->port(), a.token.empty() ? "" : " (token required)",
                  a.record.empty() ? "" : ", recording to " + a.record);
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!g_stop) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        if (a.max_seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > a.max_seconds)
-            break;
-    }
+    wait_for_stop(a.max_seconds);
     spdlog::info("shutting down");
     server->stop();
     const auto s = server->stats();

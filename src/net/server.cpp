@@ -470,8 +470,8 @@ struct Server::Impl : session::FrameSource {
         if (s && s->id == session_id && s->hello_done) send_message(*s, m, send_timeout());
     }
 
-    /// One encoding per message for every viewer; one that stops reading is dropped after the
-    /// send timeout (the network thread closes it).
+    /// To every viewer in turn; one that does not take it within the viewers' send timeout is
+    /// marked closed (the network thread closes it).
     void send_to_viewers(const Message& m) {
         const auto vs = current_viewers();
         for (const auto& v : vs) send_message(*v, m, viewer_send_timeout());

@@ -44,12 +44,17 @@ std::vector<std::string> caption_lines(const session::SessionFrame& f) {
     return out;
 }
 
-RgbImage snapshot_picture(const session::SessionFrame& f, const PointCloud& model, const ResidualColours& colours) {
-    const SceneView view = scene_view(f);
+FrameDrawing frame_drawing(const session::SessionFrame& f, const PointCloud& model, const ResidualColours& colours) {
+    FrameDrawing d{scene_view(f), {}, {}};
     const DrawnPose pose = drawn_pose(f);
-    OverlayStyle style{colours, pose.refused};
-    const auto points = pose.T_camera_model ? visible_model_points(view, model, *pose.T_camera_model) : std::vector<OverlayPoint>{};
-    return render_snapshot(view, points, style, caption_lines(f));
+    d.style = {colours, pose.refused};
+    if (pose.T_camera_model) d.points = visible_model_points(d.view, model, *pose.T_camera_model);
+    return d;
+}
+
+RgbImage snapshot_picture(const session::SessionFrame& f, const PointCloud& model, const ResidualColours& colours) {
+    const FrameDrawing d = frame_drawing(f, model, colours);
+    return render_snapshot(d.view, d.points, d.style, caption_lines(f));
 }
 
 }  // namespace easyreg::view

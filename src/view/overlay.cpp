@@ -118,7 +118,7 @@ double residual_near(const SceneView& view, int u, int v, const Vec3& q, const s
             if (view.correction && region_contains(view.correction->region, s)) s = view.correction->T_corrected_measured * s;
             const double e = s.norm() - range_mm;
             if (std::abs(e) <= 15.0) near[count++] = e;
-            if (!(std::abs(e) >= std::abs(nearest))) nearest = e;
+            if (std::isnan(nearest) || std::abs(e) < std::abs(nearest)) nearest = e;
         }
     if (count < 5) return std::abs(nearest);
     std::nth_element(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(count / 2),

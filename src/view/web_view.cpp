@@ -98,18 +98,10 @@ struct WebView::Impl {
         return net::detail::constant_time_equal(given, config.token);
     }
 
-    std::vector<std::uint8_t> render_overlay_jpeg(const session::SessionFrame& f) const {
-        const SceneView v = scene_view(f);
-        const DrawnPose pose = drawn_pose(f);
-        const auto points = pose.T_camera_model ? visible_model_points(v, model, *pose.T_camera_model) : std::vector<OverlayPoint>{};
-        return encode_jpeg(render_overlay(v, points, {config.colours, pose.refused}));
-    }
-
-    std::vector<std::uint8_t> render_views_jpeg(const session::SessionFrame& f) const {
-        const SceneView v = scene_view(f);
-        const DrawnPose pose = drawn_pose(f);
-        const auto points = pose.T_camera_model ? visible_model_points(v, model, *pose.T_camera_model) : std::vector<OverlayPoint>{};
-        return encode_jpeg(render_orthographic_views(v, points, {config.colours, pose.refused}, f.frame->height / 2));
+    std::vector<std::uint8_t> render_jpeg(const session::SessionFrame& f, bool is_overlay) const {
+        const FrameDrawing d = frame_drawing(f, model, config.colours);
+        return encode_jpeg(is_overlay ? render_overlay(d.view, d.points, d.style)
+                                      : render_orthographic_views(d.view, d.points, d.style, f.frame->height / 2));
     }
 
     void picture(httplib::Response& res, PictureCache& cache, bool is_overlay) {
@@ -119,9 +111,7 @@ struct WebView::Impl {
             res.set_content("no frame yet", "text/plain");
             return;
         }
-        const auto bytes = cache.get(*f, [&](const session::SessionFrame& g) {
-            return is_overlay ? render_overlay_jpeg(g) : render_views_jpeg(g);
-        });
+        const auto bytes = cache.get(*f, [&](const session::SessionFrame& g) { return render_jpeg(g, is_overlay); });
         res.set_header("Cache-Control", "no-store");
         res.set_header("X-Frame-Sequence", std::to_string(f->frame->sequence));
         res.set_content(reinterpret_cast<const char*>(bytes->data()), bytes->size(), "image/jpeg");

@@ -20,6 +20,16 @@ struct DrawnPose {
 };
 [[nodiscard]] DrawnPose drawn_pose(const session::SessionFrame& frame);
 
+/// What every picture of a frame draws: the scene, the style (red for a refusal) and the
+/// model's visible points at the drawn pose (none without one).
+struct FrameDrawing {
+    SceneView view;
+    OverlayStyle style;
+    std::vector<OverlayPoint> points;
+};
+[[nodiscard]] FrameDrawing frame_drawing(const session::SessionFrame& frame, const PointCloud& model,
+                                         const ResidualColours& colours = {});
+
 /// "TRACKING  RMSE 0.62 mm  inliers 84 %  frame 123" and a second line: the registration's
 /// time, or why the pose is not TRACKING.
 [[nodiscard]] std::vector<std::string> caption_lines(const session::SessionFrame& frame);
