@@ -64,7 +64,9 @@ const BiasCase& spine_with_bias() {
 
 TEST(DepthCorrection, RecoversAPlaneOffsetAndTiltWithinTheRegion) {
     const BiasCase& c = spine_with_bias();
-    const DepthCorrectionFit fit = fit_depth_correction(c.measured, c.tool, c.region);
+    DepthCorrectionParams paper;  // the paper's rigid R, t: the error here is a tilt
+    paper.fit_rotation = true;
+    const DepthCorrectionFit fit = fit_depth_correction(c.measured, c.tool, c.region, paper);
     ASSERT_GE(fit.paired, 30);
     // The measured points of the region land within 0.2 mm (RMS) of where the truth puts them.
     double ss = 0.0;
@@ -91,10 +93,12 @@ TEST(DepthCorrection, RefusesTooFewOrCollinearPoints) {
     for (const auto& L : c.tool)
         if (two.size() < 2 && region_contains(c.region, L)) two.push_back(L);
     ASSERT_EQ(two.size(), 2u);
-    EXPECT_THROW((void)fit_depth_correction(c.measured, two, c.region), std::invalid_argument);
+    DepthCorrectionParams paper;
+    paper.fit_rotation = true;
+    EXPECT_THROW((void)fit_depth_correction(c.measured, two, c.region, paper), std::invalid_argument);
     std::vector<Vec3> line;
     for (int i = 0; i < 10; ++i) line.push_back(c.measured.points[0] + Vec3(i * 0.01, 0, 0));
-    EXPECT_THROW((void)fit_depth_correction(c.measured, line, {}), std::invalid_argument);
+    EXPECT_THROW((void)fit_depth_correction(c.measured, line, {}, paper), std::invalid_argument);
 }
 
 TEST(DepthCorrectionFiles, RoundTripAndClearErrors) {

@@ -2,6 +2,7 @@
 // conditioning, and the model-side refine() used for tracking.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <random>
 
 #include "easyreg/bench/icp_pairs.hpp"
@@ -214,6 +215,32 @@ TEST(Icp, FlatPatchIsFlaggedIllConditionedAndBoneIsNot) {
     EXPECT_FALSE(rb.ill_conditioned) << "conditioning " << rb.conditioning;
 }
 
+/// The gate's former measure, for the record of why it refused long bones: the smallest over
+/// the largest eigenvalue of the point-to-plane information, rotations scaled by the points'
+/// RMS distance from their centroid. Of the camera-facing points, as self_fit sees them.
+double spread_scaled_ratio(const PointCloud& cloud) {
+    std::vector<std::size_t> seen;
+    Vec3 c = Vec3::Zero();
+    for (std::size_t i = 0; i < cloud.size(); ++i)
+        if (cloud.normals[i].z() < -0.1) {
+            seen.push_back(i);
+            c += cloud.points[i];
+        }
+    c /= static_cast<double>(seen.size());
+    double r2 = 0;
+    for (auto i : seen) r2 += (cloud.points[i] - c).squaredNorm();
+    const double L = std::sqrt(r2 / static_cast<double>(seen.size()));
+    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+    for (auto i : seen) {
+        Eigen::Matrix<double, 6, 1> J;
+        J.head<3>() = (cloud.points[i] - c).cross(cloud.normals[i]) / L;
+        J.tail<3>() = cloud.normals[i];
+        H += J * J.transpose();
+    }
+    const auto ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(H).eigenvalues();
+    return ev(0) / ev(5);
+}
+
 /// The conditioning of a converged fit of `cloud` against itself (seen from +z, as a camera
 /// would: only the points facing it).
 IcpResult self_fit(const PointCloud& cloud) {
@@ -238,7 +265,7 @@ TEST(Icp, CylinderAndSphereCapAreIllConditioned) {
         }
     const IcpResult c = self_fit(cylinder);
     EXPECT_TRUE(c.ill_conditioned) << "conditioning " << c.conditioning;
-    EXPECT_LT(c.conditioning, 1e-3);
+    EXPECT_LT(c.conditioning, 1e-6);
     // A 40 mm sphere's camera-facing cap: every rotation about its centre is free.
     PointCloud sphere;
     for (int i = 1; i < 40; ++i)
@@ -250,7 +277,37 @@ TEST(Icp, CylinderAndSphereCapAreIllConditioned) {
         }
     const IcpResult sp = self_fit(sphere);
     EXPECT_TRUE(sp.ill_conditioned) << "conditioning " << sp.conditioning;
-    EXPECT_LT(sp.conditioning, 1e-3);
+    EXPECT_LT(sp.conditioning, 1e-6);
+}
+
+TEST(Icp, ALongBoneIsConditionedByItsOwnRadius) {
+    // A 300 mm shaft, bowed by 10 mm, 14 mm in radius at one end and 30 at the other (a
+    // straight shaft of one section would slide along its axis), with three 4 mm ridges, a tibia's crests in miniature: its
+    // roll is constrained by the ridges. A conditioning that scales rotations by the points'
+    // spread (~87 mm here, along the shaft) saw the roll as nearly free and refused the tibia
+    // on the served path; the roll must be judged by the shaft's own radius.
+    PointCloud shaft;
+    auto surface = [](double x, double a) {
+        const double r = 14 + 16 * (x / 300) * (x / 300) + 4 * std::cos(3 * a);
+        const double bow = 10 * std::sin(M_PI * x / 300);  // a shaft is never straight
+        return Vec3(x, bow + r * std::cos(a), 500 + r * std::sin(a));
+    };
+    for (int i = 0; i < 150; ++i)
+        for (int k = 0; k < 120; ++k) {
+            const double x = i * 2.0, a = k * 2 * M_PI / 120, h = 1e-4;
+            const Vec3 p = surface(x, a);
+            Vec3 n = ((surface(x, a + h) - surface(x, a - h)).cross(surface(x + h, a) - surface(x - h, a))).normalized();
+            if (n.dot(Vec3(0, std::cos(a), std::sin(a))) < 0) n = -n;  // outward
+            shaft.points.push_back(p);
+            shaft.normals.push_back(n);
+        }
+    const IcpResult ridged = self_fit(shaft);
+    EXPECT_FALSE(ridged.ill_conditioned) << "conditioning " << ridged.conditioning << ", slide sd " << ridged.slide_sd_mm;
+    EXPECT_GT(ridged.conditioning, 1e-4);  // the cylinder's and the sphere's: below 1e-6
+    EXPECT_LT(ridged.slide_sd_mm, 0.5);
+    // The spread-scaled ratio the gate used before: the roll's information over the largest,
+    // with rotations divided by the inliers' RMS radius, far below its 0.02 threshold.
+    EXPECT_LT(spread_scaled_ratio(shaft), 0.02);
 }
 
 // A thin shell (a 70-degree cap of a 40 mm sphere, its inner wall 1.5 mm in): thin bone in miniature.

@@ -9,7 +9,7 @@ PointCloud apply_depth_correction(const DepthCorrection& c, const PointCloud& me
     const bool normals = measured.has_normals();
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (!region_contains(c.region, measured.points[i])) continue;
-        out.points[i] = c.T_corrected_measured * measured.points[i];
+        out.points[i] = c.apply(measured.points[i]);
         if (normals) out.normals[i] = c.T_corrected_measured.linear() * measured.normals[i];
     }
     return out;

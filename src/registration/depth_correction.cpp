@@ -107,7 +107,8 @@ DepthCorrectionFit fit_depth_correction(const PointCloud& measured, const std::v
         T = T_new;
         if (moved < p.convergence_mm) break;
     }
-    fit.correction = {T, region};
+    fit.correction.T_corrected_measured = T;
+    fit.correction.region = region;
     fit.before = tool_point_errors(inside, tool, p.max_pair_distance_mm);
     fit.after = tool_point_errors(transformed(inside, T), tool, p.max_pair_distance_mm);
     const double b = fit.before.median_mm();
@@ -162,12 +163,21 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
     fit.tool_points = static_cast<int>(tool_camera.size());
     fit.paired = static_cast<int>(tool.size());
     require_spread_pairs(tool);
-    const Pose T = correction_from_pairs(measured, tool, p.fit_rotation);
+    DepthCorrection c;
+    c.region = region;
+    if (p.fit_range_offset) {
+        std::vector<double> range_error;
+        for (std::size_t i = 0; i < tool.size(); ++i) range_error.push_back(measured[i].norm() - tool[i].norm());
+        c.range_offset_mm = median(range_error);
+    }
+    std::vector<Vec3> on_rays;
+    for (const auto& m : measured) on_rays.push_back(c.apply(m));  // the offset only, so far
+    c.T_corrected_measured = correction_from_pairs(on_rays, tool, p.fit_rotation);
     for (std::size_t i = 0; i < tool.size(); ++i) {
         fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
-        fit.after.distance_mm.push_back((T * measured[i] - tool[i]).norm());
+        fit.after.distance_mm.push_back((c.apply(measured[i]) - tool[i]).norm());
     }
-    fit.correction = {T, region};
+    fit.correction = c;
     const double b = fit.before.median_mm();
     fit.reduction = b > 0 ? 1.0 - fit.after.median_mm() / b : 0.0;
     return fit;

@@ -175,6 +175,7 @@ RefineResult refine(const IcpTarget& model, const PointCloud& scene_camera, cons
     out.time_ms = r.time_ms;
     out.ill_conditioned = r.ill_conditioned;
     out.conditioning = r.conditioning;
+    out.slide_sd_mm = r.slide_sd_mm;
     return out;
 }
 

@@ -1,18 +1,53 @@
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "icp_core.hpp"
 
 namespace easyreg::detail {
 
+namespace {
+
+struct Inlier {
+    Vec3 p, n;
+    double r;  // along the target normal, whatever the metric
+};
+
+/// Of every small rigid motion about `c`, the smallest ratio of the point-to-plane residual it
+/// causes to the displacement it causes, both as mean squares over the points: the smallest
+/// eigenvalue of H v = λ M v, H the point-to-plane information, M the points' displacement
+/// energy (translations: N·I; rotations: the inertia about c). In [0, 1]; 0 where the surface
+/// lets the pose slide (a plane, a cylinder's roll and axis, a sphere's rotations). Each
+/// rotation axis is weighed by how far the points lie from it, so a long bone's roll is judged
+/// by its own radius, not by the bone's length.
+double weakest_motion_visibility(const std::vector<Inlier>& inliers, const Vec3& c) {
+    using Mat6 = Eigen::Matrix<double, 6, 6>;
+    Mat6 H = Mat6::Zero(), M = Mat6::Zero();
+    const double n = static_cast<double>(inliers.size());
+    for (const auto& in : inliers) {
+        const Vec3 q = in.p - c;
+        Eigen::Matrix<double, 6, 1> J;
+        J.head<3>() = q.cross(in.n);
+        J.tail<3>() = in.n;
+        H.noalias() += J * J.transpose();
+        M.topLeftCorner<3, 3>() += q.squaredNorm() * Eigen::Matrix3d::Identity() - q * q.transpose();
+    }
+    // Inliers on one line leave the rotation about it moving nothing: 1 mm² keeps M invertible
+    // and such a rotation then counts as a free slide.
+    M.topLeftCorner<3, 3>() += n * Eigen::Matrix3d::Identity();
+    M.bottomRightCorner<3, 3>() = n * Eigen::Matrix3d::Identity();
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Mat6> solver(H, M, Eigen::EigenvaluesOnly);
+    if (solver.info() != Eigen::Success) return 0.0;
+    return std::clamp(solver.eigenvalues()(0), 0.0, 1.0);
+}
+
+}  // namespace
+
 void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
     // The last pairs were found at the final pose or within one converged step of it: re-place
     // their source points at the final pose rather than search again.
     const Pose& T = out.T_target_source;
-    struct Inlier {
-        Vec3 p, n;
-        double r;  // along the target normal, whatever the metric
-    };
     std::vector<Inlier> inl;
     inl.reserve(set.pairs.size());
     for (const auto& pr : set.pairs) {
@@ -25,6 +60,7 @@ void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
     if (inl.empty()) {
         out.rmse_mm = 0.0;
         out.conditioning = 0.0;
+        out.slide_sd_mm = std::numeric_limits<double>::infinity();
         out.ill_conditioned = true;
         return;
     }
@@ -36,21 +72,15 @@ void fill_quality(const PairSet& set, const IcpParams& params, IcpResult& out) {
     }
     out.rmse_mm = std::sqrt(ss / inl.size());
     c /= static_cast<double>(inl.size());
-    // The information a point-to-plane fit has about each pose direction; rotations are scaled
-    // by the inliers' RMS radius so they compare with translations in mm.
-    double r2 = 0.0;
-    for (const auto& pr : inl) r2 += (pr.p - c).squaredNorm();
-    const double L = std::sqrt(r2 / inl.size());
-    Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-    for (const auto& pr : inl) {
-        Eigen::Matrix<double, 6, 1> J;
-        J.head<3>() = (pr.p - c).cross(pr.n) / std::max(L, 1e-9);
-        J.tail<3>() = pr.n;
-        H.noalias() += J * J.transpose();
-    }
-    const auto ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(H).eigenvalues();
-    out.conditioning = ev(5) > 0 ? std::max(0.0, ev(0)) / ev(5) : 0.0;
-    out.ill_conditioned = out.conditioning < params.ill_conditioned_ratio;
+    out.conditioning = weakest_motion_visibility(inl, c);
+    // The weakest motion's standard deviation from the residual noise, as if each inlier
+    // were an independent measurement (up to a cap: beyond it neighbouring pixels share their
+    // errors). Exact degeneracy (0) is infinitely uncertain, whatever the point count.
+    const double sigma = std::max(out.rmse_mm, params.slide_noise_floor_mm);
+    const double n_independent = std::min<double>(static_cast<double>(inl.size()), params.slide_independent_points);
+    out.slide_sd_mm = out.conditioning > 0 ? sigma / std::sqrt(out.conditioning * n_independent)
+                                           : std::numeric_limits<double>::infinity();
+    out.ill_conditioned = !(out.slide_sd_mm <= params.max_slide_sd_mm);
 }
 
 }  // namespace easyreg::detail

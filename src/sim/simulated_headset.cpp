@@ -62,8 +62,9 @@ SimulatedUserInputs simulated_user_inputs(const sim::Simulator& simulator, const
     if (o.send_tool_points) {
         ToolPointsMessage t;
         t.frame = RegionFrame::world;
-        t.points_mm = trace_tool_points(first, model, camera, sc.T_world_camera(0.0),
-                                        sim::material_by_name(sc.anatomy_material).depth_bias_mm, o);
+        // The bias the sensor model applied, for the visibility test (none when it is off).
+        const double bias_mm = sc.sensor.material_bias ? sim::material_by_name(sc.anatomy_material).depth_bias_mm : 0.0;
+        t.points_mm = trace_tool_points(first, model, camera, sc.T_world_camera(0.0), bias_mm, o);
         out.tool_points = t;
     }
     return out;

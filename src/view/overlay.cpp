@@ -115,7 +115,7 @@ double residual_near(const SceneView& view, int u, int v, const Vec3& q, const s
             const auto ray = view.camera->ray(x, y);
             if (!is_valid_depth(d) || !ray) continue;
             Vec3 s = *ray * static_cast<double>(d);
-            if (view.correction && region_contains(view.correction->region, s)) s = view.correction->T_corrected_measured * s;
+            if (view.correction && region_contains(view.correction->region, s)) s = view.correction->apply(s);
             const double e = s.norm() - range_mm;
             if (std::abs(e) <= 15.0) near[count++] = e;
             if (std::isnan(nearest) || std::abs(e) < std::abs(nearest)) nearest = e;

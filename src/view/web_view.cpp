@@ -154,7 +154,7 @@ struct WebView::Impl {
         const auto ray = f->camera->ray(u, v);
         if (!range || !ray) return send_json(res, {{"error", "no depth at that pixel"}}, 409);
         Vec3 p = *ray * *range;
-        if (f->correction && region_contains(f->correction->region, p)) p = f->correction->T_corrected_measured * p;
+        if (f->correction && region_contains(f->correction->region, p)) p = f->correction->apply(p);
         net::RoiMessage roi;
         roi.frame = f->frame->T_world_rig ? RegionFrame::world : RegionFrame::camera;
         if (f->frame->T_world_rig) p = *f->frame->T_world_rig * f->T_rig_camera * p;

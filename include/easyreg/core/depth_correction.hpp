@@ -12,8 +12,19 @@
 namespace easyreg {
 
 struct DepthCorrection {
+    /// Subtracted from each point's range along its own ray before (R, t): time-of-flight reads
+    /// a material too far by about the same range on every ray, which no rigid motion removes
+    /// over a wide region (the rays fan out). 0 is the paper's correction.
+    double range_offset_mm = 0.0;
     Pose T_corrected_measured = Pose::Identity();  ///< camera frame, mm
     Region region;                                  ///< camera frame; monostate: everywhere
+
+    /// A measured camera-frame point corrected (whether or not it lies in the region).
+    [[nodiscard]] Vec3 apply(const Vec3& measured) const {
+        const double r = measured.norm();
+        const Vec3 on_ray = r > range_offset_mm && r > 0 ? Vec3(measured * (1.0 - range_offset_mm / r)) : measured;
+        return T_corrected_measured * on_ray;
+    }
 };
 
 /// Measured camera-frame points inside the correction's region moved by it; the rest (and

@@ -16,9 +16,15 @@ struct DepthCorrectionParams {
                                          ///< point is not paired (it was traced off the surface)
     int iterations = 50;                 ///< re-pair after each fit until the fit stops moving
     double convergence_mm = 1e-3;
-    /// Fit R and t (the paper). Off: t only — over a large region an along-ray bias is closer
-    /// to a shift than to any rotation, and few noisy tool points can tilt a full fit.
-    bool fit_rotation = true;
+    /// Also fit a rotation (the paper's R, t). Off by default since the along-ray offset
+    /// below models the bias: on the simulated tibia (6 mm skin bias, 100 tool points) R fitted
+    /// from the tool points tilted the surface and tracking erred 0.84 deg instead of 0.25 deg
+    /// (docs/tracking.md); a sensor whose errors tilt needs it (`correction_fit_rotation`).
+    bool fit_rotation = false;
+    /// Along rays (fit_depth_correction_along_rays): first the median range error of the pairs
+    /// as DepthCorrection::range_offset_mm, then (R, t) on what is left. Off: (R, t) alone,
+    /// the paper's.
+    bool fit_range_offset = true;
 };
 
 /// For a measured surface known only as a cloud (no frame, so no rays): serve and calibrate

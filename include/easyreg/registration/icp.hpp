@@ -57,11 +57,16 @@ struct IcpParams {
     bool parallel_pairs = true;
     bool skip_back_facing_source = false;  ///< target frame is a camera at its origin: source
                                            ///< points whose normal faces away are not used
-    // Quality (not the optimisation): pairs within inlier_distance_mm are inliers; the pose is
-    // ill-conditioned when the point-to-plane information's smallest/largest eigenvalue ratio
-    // (rotations scaled by the inliers' RMS radius) is below ill_conditioned_ratio.
+    // Quality (not the optimisation): pairs within inlier_distance_mm are inliers. The pose is
+    // ill-conditioned when its weakest motion is uncertain by more than max_slide_sd_mm (the
+    // RMS displacement of the inliers, one standard deviation): from the residual noise
+    // (the RMSE, at least slide_noise_floor_mm), the point count (at most
+    // slide_independent_points count as independent) and how little the weakest motion shows
+    // in the residual (IcpResult::conditioning).
     double inlier_distance_mm = 3.0;
-    double ill_conditioned_ratio = 0.02;
+    double max_slide_sd_mm = 1.0;
+    double slide_noise_floor_mm = 0.5;
+    int slide_independent_points = 2500;
 };
 
 struct IcpResult {
@@ -73,7 +78,12 @@ struct IcpResult {
     double inlier_fraction = 0.0; ///< of the source points used
     int inliers = 0;
     double time_ms = 0.0;
-    double conditioning = 0.0;    ///< smallest/largest eigenvalue ratio, see IcpParams
+    /// Of every small motion, the least share of its displacement (mean square over the
+    /// inliers) that shows in the point-to-plane residual, in [0, 1]: 0 for a plane, a
+    /// cylinder, a sphere. Shape-aware: each rotation is weighed by the inliers' own distance
+    /// from its axis (a long bone's roll by its radius, not its length).
+    double conditioning = 0.0;
+    double slide_sd_mm = 0.0;     ///< the weakest motion's standard deviation (see IcpParams)
     bool ill_conditioned = false; ///< the surface lets the pose slide (a flat or round patch)
     double nu_mm = 0.0;           ///< final Welsch ν (0 for other losses)
     int anderson_rejected = 0;    ///< accelerated steps the energy check refused
@@ -143,6 +153,7 @@ struct RefineResult {
     double time_ms = 0.0;
     bool ill_conditioned = false;
     double conditioning = 0.0;
+    double slide_sd_mm = 0.0;
 };
 [[nodiscard]] RefineResult refine(const IcpTarget& model, const PointCloud& scene_camera,
                                   const Pose& T_camera_model_init, const IcpParams& params);

@@ -39,6 +39,7 @@ struct CorrectionApplied {
     double median_before_mm = 0, median_after_mm = 0, reduction = 0;
     Vec3 translation_mm = Vec3::Zero();
     double rotation_deg = 0;
+    double range_offset_mm = 0;  ///< subtracted along each ray before the rotation and translation
 };
 struct CorrectionFailed {
     std::string message;
