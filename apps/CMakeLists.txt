@@ -6,6 +6,7 @@ add_executable(easyreg
   cmd_inspect.cpp
   cmd_export.cpp
   bench_common.cpp
+  bench_session_suite.cpp
   svg_plot.cpp
   cmd_bench_global.cpp
   cmd_calibrate.cpp
@@ -14,6 +15,7 @@ add_executable(easyreg
   cmd_bench_tracking.cpp
   cmd_bench_solver.cpp
   cmd_bench_session.cpp
+  cmd_bench_stage.cpp
   cmd_eval.cpp
   cmd_serve.cpp
   cmd_replay.cpp

@@ -62,5 +62,6 @@ void register_bench_solver(CLI::App& bench);
 void register_bench_icp(CLI::App& bench);
 void register_bench_tracking(CLI::App& bench);
 void register_bench_session(CLI::App& bench);
+void register_bench_stage(CLI::App& bench);
 
 }  // namespace easyreg::cli

@@ -254,6 +254,7 @@ void register_bench(CLI::App& app) {
     register_bench_icp(*bench);
     register_bench_tracking(*bench);
     register_bench_session(*bench);
+    register_bench_stage(*bench);
 }
 
 }  // namespace easyreg::cli

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench_common.hpp"
+#include "bench_session_suite.hpp"
 #include "cli_common.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/io/mesh_io.hpp"
@@ -30,6 +31,7 @@
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/view/web_view.hpp"
 #include "easyreg/sim/scenario.hpp"
+#include "easyreg/sim/scenario_suite.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -40,6 +42,7 @@ struct BenchSessionArgs {
     bool igtl_stress = false, hl2ss = false;
     int hl2ss_divisor = 1;
     int ui_port = -1;  ///< the web view on this port, to measure the path with a page open
+    std::vector<std::string> meshes, suite_scenarios;  ///< --meshes: the suite instead
 };
 
 /// Scores what the session core made of an hl2ss stream: frames are matched to the scenario's
@@ -156,6 +159,7 @@ std::map<std::string, double> key_figures(const session::SessionReport& r) {
 }
 
 int run_bench_session(const BenchSessionArgs& a) {
+    if (!a.meshes.empty()) return run_session_suite({a.meshes, a.suite_scenarios, a.runs, a.json});
     const TriangleMesh mesh = load_anatomy_mesh(a.model);
     const PointCloud model = prepare_model_from_mesh(mesh).cloud;
     std::shared_ptr<const CameraModel> camera = load_camera_or_default("");
@@ -269,6 +273,12 @@ void register_bench_session(CLI::App& bench) {
     cmd->add_option("--hl2ss-divisor", args->hl2ss_divisor, "with --hl2ss: every N-th frame")->check(CLI::Range(1, 255));
     cmd->add_flag("--igtl-stress", args->igtl_stress, "also serve OpenIGTLink to a reading client, one that never reads, "
                                                       "one that leaves mid-message and 20 more at once");
+    cmd->add_option("--meshes", args->meshes, "every anatomy in these folders or files through the served path over "
+                                              "the scenario suite (static, moving, occlusion, distant, close): one "
+                                              "row each against the targets; exit 1 if a row misses one")
+        ->check(CLI::ExistingPath);
+    cmd->add_option("--suite-scenarios", args->suite_scenarios, "with --meshes: only these suite scenarios")
+        ->check(CLI::IsMember(sim::suite_scenario_names()));
     cmd->callback([args] { run_guarded("bench session", [&] { return run_bench_session(*args); }); });
 }
 

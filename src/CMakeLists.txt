@@ -47,6 +47,8 @@ target_compile_options(easyreg_io PRIVATE ${EASYREG_WARNINGS})
 add_library(easyreg_sim STATIC
   sim/scenario.cpp
   sim/scenario_json.cpp
+  sim/scenario_suite.cpp
+  sim/stage_plan.cpp
   sim/sensor_model.cpp
   sim/simulator.cpp)
 target_link_libraries(easyreg_sim PUBLIC easyreg_core PRIVATE easyreg_io OpenMP::OpenMP_CXX)
@@ -85,7 +87,7 @@ target_compile_options(easyreg_registration PRIVATE ${EASYREG_WARNINGS})
 # Benchmark code (never in the product path): the registration trials, the ICP pair sets, and
 # the PCL and (when installed) Open3D baselines.
 add_library(easyreg_bench STATIC bench/baselines.cpp bench/icp_baselines.cpp bench/icp_pairs.cpp
-  bench/registration_trial.cpp)
+  bench/registration_trial.cpp bench/stage_errors.cpp)
 target_link_libraries(easyreg_bench PUBLIC easyreg_core easyreg_registration easyreg_sim PRIVATE easyreg_pcl_convert ${PCL_LIBRARIES})
 target_include_directories(easyreg_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(easyreg_bench PRIVATE ${PCL_DEFINITIONS})

@@ -24,7 +24,9 @@ add_executable(easyreg_tests
   test_server.cpp
   test_session.cpp
   test_viewers.cpp
-  test_overlay.cpp)
+  test_overlay.cpp
+  test_every_anatomy.cpp
+  test_stage.cpp)
 target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol easyreg_view
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -1,0 +1,230 @@
+// easyreg bench stage: the paper's stage experiment in simulation (docs/benchmarks.md,
+// "Stage experiment"). A 3D-printed anatomy is moved between stage positions and held still at
+// each while poses are recorded, through the session's own pipeline (the code `serve` runs):
+// the registration module registers afresh on every held frame, the tracking module tracks
+// through the whole motion. The depth correction is fitted once, from tool points traced at
+// the start, as in the paper.
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "bench_common.hpp"
+#include "cli_common.hpp"
+#include "easyreg/bench/stage_errors.hpp"
+#include "easyreg/core/model_prep.hpp"
+#include "easyreg/io/file_util.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
+#include "easyreg/sim/stage_plan.hpp"
+#include "easyreg/tracking/pipeline.hpp"
+#include "svg_plot.hpp"
+
+namespace easyreg::cli {
+namespace {
+
+struct BenchStageArgs {
+    std::string model, json, svg;
+    std::vector<std::string> conditions;
+    int poses = 50, x10_repetitions = 20, repetitions = 3, samples = 500;
+};
+
+/// The paper's figures for its registration module (Methods, "Comparison with industrial
+/// solutions", and the conclusion): about 1.2 mm lateral, 1.7 mm depth, 1.8 deg about the
+/// vertical; it reports the tracking module's only in its figure.
+std::optional<double> paper_registration_figure(const std::string& condition) {
+    if (condition == "x10" || condition == "x50") return 1.2;
+    if (condition == "z50") return 1.7;
+    if (condition == "rot15" || condition == "rot30") return 1.8;
+    return std::nullopt;
+}
+
+struct ModuleResult {
+    bench::StageErrorStats stats;
+    std::size_t poses = 0, refused = 0;
+};
+
+struct ConditionResult {
+    sim::StageCondition condition;
+    int frames = 0, positions = 0;
+    ModuleResult registration, tracking;
+    double correction_reduction = 0.0;
+};
+
+/// Region and tool-point correction from the first frame, as the simulated user gives them.
+void prepare_pipeline(TrackingPipeline& p, const net::SimulatedUserInputs& in, const Frame& first) {
+    if (in.roi) p.set_region(in.roi->region, in.roi->frame);
+    if (in.tool_points) (void)p.fit_correction(first, in.tool_points->points_mm, in.tool_points->frame);
+}
+
+ConditionResult run_condition(const TriangleMesh& mesh, const PointCloud& model, const std::shared_ptr<const CameraModel>& camera,
+                              const sim::StageCondition& c, const BenchStageArgs& a) {
+    sim::StageTiming timing;
+    timing.poses_per_position = a.poses;
+    const sim::StagePlan plan = sim::make_stage_plan(mesh, c, timing);
+    const sim::Simulator simulator(mesh, *camera, plan.scenario);
+    TrackingPipeline tracking(model, camera), registration(model, camera);
+    const sim::SimulatedFrame first = simulator.render(0);
+    const net::SimulatedUserInputs inputs = net::simulated_user_inputs(simulator, first, model, *camera, {});
+    prepare_pipeline(tracking, inputs, first.frame);
+    prepare_pipeline(registration, inputs, first.frame);
+    ConditionResult out;
+    out.condition = c;
+    out.frames = plan.scenario.frames;
+    out.positions = static_cast<int>(plan.holds.size());
+    if (inputs.tool_points) {
+        TrackingPipeline probe(model, camera);
+        out.correction_reduction = probe.fit_correction(first.frame, inputs.tool_points->points_mm, inputs.tool_points->frame).reduction;
+    }
+
+    std::vector<std::vector<Pose>> reg_poses(plan.holds.size()), trk_poses(plan.holds.size());
+    std::size_t hold = 0;
+    for (int f = 0; f < plan.scenario.frames; ++f) {
+        const sim::SimulatedFrame sf = f == 0 ? first : simulator.render(f);
+        const FrameResult t = tracking.process(sf.frame);
+        while (hold < plan.holds.size() && f >= plan.holds[hold].first_frame + plan.holds[hold].frames) ++hold;
+        const bool held = hold < plan.holds.size() && f >= plan.holds[hold].first_frame;
+        if (!held) continue;
+        if (t.pose_valid && t.T_world_model) trk_poses[hold].push_back(*t.T_world_model);
+        ++out.tracking.poses;
+        out.tracking.refused += t.pose_valid ? 0 : 1;
+        registration.request_registration();
+        const FrameResult r = registration.process(sf.frame);
+        if (r.pose_valid && r.T_world_model) reg_poses[hold].push_back(*r.T_world_model);
+        ++out.registration.poses;
+        out.registration.refused += r.pose_valid ? 0 : 1;
+        if (f % 45 == 0) std::cerr << "\r" << c.name << ": frame " << f + 1 << "/" << plan.scenario.frames << std::flush;
+    }
+    std::cerr << "\r" << std::string(40, ' ') << "\r";
+    std::vector<Vec3> offsets;
+    std::vector<double> rotations;
+    for (const auto& h : plan.holds) {
+        offsets.push_back(h.offset_mm);
+        rotations.push_back(h.rotation_deg);
+    }
+    const Vec3 centre = bounding_box(model.points).center();
+    out.registration.stats = bench::stage_relative_errors(reg_poses, offsets, rotations, c.rotation, centre, a.samples, 1);
+    out.tracking.stats = bench::stage_relative_errors(trk_poses, offsets, rotations, c.rotation, centre, a.samples, 2);
+    return out;
+}
+
+nlohmann::json stats_json(const ModuleResult& m) {
+    auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+    return {{"samples", m.stats.samples},
+            {"median", opt(m.stats.median)},
+            {"q25", opt(m.stats.q25)},
+            {"q75", opt(m.stats.q75)},
+            {"vector_median", opt(m.stats.vector_median)},
+            {"vector_q25", opt(m.stats.vector_q25)},
+            {"vector_q75", opt(m.stats.vector_q75)},
+            {"held_frames", m.poses},
+            {"refused_frames", m.refused},
+            {"positions_without_pose", m.stats.positions_without_pose}};
+}
+
+std::string cell(const ModuleResult& m) {
+    if (!m.stats.median) return "no pose";
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(2) << *m.stats.median << " (" << *m.stats.q25 << "-" << *m.stats.q75 << ")";
+    return s.str();
+}
+
+std::string stage_svg(const std::vector<ConditionResult>& results) {
+    // The paper's figure (a): median relative error per condition, the registration module and
+    // the tracking module, with the IQR as a band; translations and rotations in two panels.
+    PlotSpec spec{"Stage experiment (simulation): relative error, median and IQR", "condition", "relative error", false, 2};
+    PlotPanel trans{"translations (mm): x10, x50, z50", {}}, rot{"rotations about the vertical (deg)", {}};
+    for (const char* module : {"registration", "tracking"}) {
+        PlotSeries med{std::string(module) + " median", {}, {}, false}, lo{std::string(module) + " q25", {}, {}, true},
+            hi{std::string(module) + " q75", {}, {}, true};
+        PlotSeries rmed = med, rlo = lo, rhi = hi;
+        double xt = 0;
+        for (const auto& r : results) {
+            const ModuleResult& m = std::string(module) == "registration" ? r.registration : r.tracking;
+            if (!m.stats.median) continue;
+            const double x = r.condition.rotation ? r.condition.amount : ++xt;
+            PlotSeries* line[3] = {&med, &lo, &hi};
+            if (r.condition.rotation) line[0] = &rmed, line[1] = &rlo, line[2] = &rhi;
+            const double y[3] = {*m.stats.median, *m.stats.q25, *m.stats.q75};
+            for (int i = 0; i < 3; ++i) line[i]->x.push_back(x), line[i]->y.push_back(y[i]);
+        }
+        for (auto* s : {&med, &lo, &hi}) trans.series.push_back(*s);
+        for (auto* s : {&rmed, &rlo, &rhi}) rot.series.push_back(*s);
+    }
+    return render_svg(spec, {trans, rot});
+}
+
+int run_bench_stage(const BenchStageArgs& a) {
+    const TriangleMesh mesh = load_anatomy_mesh(a.model);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const std::shared_ptr<const CameraModel> camera = load_camera_or_default("");
+    std::vector<sim::StageCondition> conditions;
+    for (const auto& c : sim::stage_conditions(a.x10_repetitions, a.repetitions))
+        if (a.conditions.empty() || std::find(a.conditions.begin(), a.conditions.end(), c.name) != a.conditions.end())
+            conditions.push_back(c);
+    spdlog::set_level(spdlog::level::warn);
+    std::vector<ConditionResult> results;
+    std::cout << std::left << std::setw(8) << "cond." << std::setw(7) << "unit" << std::setw(22) << "registration med (IQR)"
+              << std::setw(22) << "tracking med (IQR)" << std::setw(8) << "paper" << "refused reg/trk\n";
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& c : conditions) {
+        results.push_back(run_condition(mesh, model, camera, c, a));
+        const auto& r = results.back();
+        const auto paper = paper_registration_figure(c.name);
+        std::ostringstream p;
+        if (paper) p << *paper;
+        std::cout << std::left << std::setw(8) << c.name << std::setw(7) << (c.rotation ? "deg" : "mm") << std::setw(22)
+                  << cell(r.registration) << std::setw(22) << cell(r.tracking) << std::setw(8) << (paper ? p.str() : "-")
+                  << r.registration.refused << "/" << r.registration.poses << ", " << r.tracking.refused << "/"
+                  << r.tracking.poses << "\n"
+                  << std::flush;
+        rows.push_back({{"condition", c.name},
+                        {"unit", c.rotation ? "deg" : "mm"},
+                        {"amount", c.amount},
+                        {"in_paper", c.in_paper},
+                        {"positions", r.positions},
+                        {"frames", r.frames},
+                        {"correction_reduction", r.correction_reduction},
+                        {"paper_registration_median", paper ? nlohmann::json(*paper) : nlohmann::json(nullptr)},
+                        {"registration", stats_json(r.registration)},
+                        {"tracking", stats_json(r.tracking)}});
+    }
+    std::cout << "relative error = |measured - known motion| between poses of adjacent positions (" << a.samples
+              << " pairs per condition), median (q25-q75); paper: its registration module's figure\n";
+    if (!a.json.empty()) {
+        const nlohmann::json out = {{"model", std::filesystem::path(a.model).filename().string()},
+                                    {"poses_per_position", a.poses},
+                                    {"samples", a.samples},
+                                    {"conditions", rows}};
+        write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    }
+    if (!a.svg.empty()) write_file_atomically(a.svg, [&](std::ostream& os) { os << stage_svg(results); });
+    return kOk;
+}
+
+}  // namespace
+
+void register_bench_stage(CLI::App& bench) {
+    auto args = std::make_shared<BenchStageArgs>();
+    args->model = (bundled_data_dir() / "spine_lumbar_L1-L5_vhm.ply").string();
+    auto* cmd = bench.add_subcommand("stage", "The paper's stage experiment in simulation: a 3D-printed anatomy moved "
+                                              "10/50 mm and rotated 15-180 deg, relative error of the registration "
+                                              "and tracking modules (docs/benchmarks.md)");
+    cmd->add_option("--model", args->model, "anatomy mesh in mm (printed in PLA)")->capture_default_str()->check(CLI::ExistingFile);
+    std::vector<std::string> names;
+    for (const auto& c : sim::stage_conditions()) names.push_back(c.name);
+    cmd->add_option("--conditions", args->conditions, "only these conditions")->check(CLI::IsMember(names));
+    cmd->add_option("--poses", args->poses, "poses recorded at each position")->capture_default_str()->check(CLI::Range(2, 1000));
+    cmd->add_option("--x10-repetitions", args->x10_repetitions, "back-and-forth moves of the 10 mm condition")
+        ->capture_default_str()->check(CLI::Range(1, 100));
+    cmd->add_option("--repetitions", args->repetitions, "back-and-forth moves of the other conditions")
+        ->capture_default_str()->check(CLI::Range(1, 100));
+    cmd->add_option("--samples", args->samples, "pose pairs drawn per condition")->capture_default_str()->check(CLI::Range(1, 100000));
+    cmd->add_option("--json", args->json, "write the results (keys: docs/benchmarks.md)");
+    cmd->add_option("--svg", args->svg, "write the figure");
+    cmd->callback([args] { run_guarded("bench stage", [&] { return run_bench_stage(*args); }); });
+}
+
+}  // namespace easyreg::cli

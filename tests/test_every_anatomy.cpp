@@ -1,0 +1,89 @@
+// Every anatomy of the shared data through the served path (`bench session --meshes`: our
+// server on loopback, a simulated headset with its region and tool points, real sockets),
+// static view: each must register within 1 s and track within the targets. The long bone
+// used to be refused `ill_conditioned` on this path while `bench global` registered it.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace easyreg {
+namespace {
+
+int run_binary(const std::string& args, std::string& output) {
+    FILE* p = popen((std::string(EASYREG_BINARY) + " " + args + " 2>&1").c_str(), "r");
+    if (!p) return -1;
+    std::array<char, 4096> buf;
+    std::size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) output.append(buf.data(), n);
+    const int status = pclose(p);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+nlohmann::json suite(const std::string& meshes, const std::string& scenarios, int& code, std::string& out) {
+    test::TempDir dir;
+    const auto json = dir / "suite.json";
+    code = run_binary("bench session --meshes " + meshes + " --suite-scenarios " + scenarios + " --runs 1 --json '" +
+                          json.string() + "'",
+                      out);
+    std::ifstream in(json);
+    return in ? nlohmann::json::parse(in) : nlohmann::json();
+}
+
+/// Rows whose rotation target (0.5 deg) does not hold yet: reported in docs/benchmarks.md
+/// ("Every anatomy"), held here to what they measure so they cannot get worse unseen. The
+/// small vertebra's rotation error comes from the sensor's noise and flying pixels at its many
+/// edges (0.63 deg without any range bias, 0.12 deg without noise).
+const std::map<std::string, double> kRotationGapDeg = {{"vertebra_L3_vhm.ply / static", 1.0}};
+
+void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t rows, const std::string& out) {
+    ASSERT_TRUE(j.contains("rows")) << out;
+    ASSERT_EQ(j["rows"].size(), rows) << out;
+    for (const auto& r : j["rows"]) {
+        const std::string name = r["mesh"].get<std::string>() + " / " + r["scenario"].get<std::string>();
+        EXPECT_EQ(r["registered_runs"], 1) << name << "\n" << out;
+        ASSERT_FALSE(r["first_tracking_s_max"].is_null()) << name;
+        EXPECT_LE(r["first_tracking_s_max"].get<double>(), 1.0) << name;
+        ASSERT_FALSE(r["translation_median_mm"].is_null()) << name;
+        EXPECT_LE(r["translation_median_mm"].get<double>(), 1.0) << name;
+        EXPECT_EQ(r["wrong_but_tracking_max"], 0) << name;
+        if (const auto gap = kRotationGapDeg.find(name); gap != kRotationGapDeg.end()) {
+            EXPECT_LE(r["rotation_median_deg"].get<double>(), gap->second) << name;
+            continue;
+        }
+        EXPECT_LE(r["rotation_median_deg"].get<double>(), 0.5) << name;
+        EXPECT_TRUE(r["meets_targets"].get<bool>()) << name << "\n" << out;
+    }
+}
+
+TEST(EveryAnatomy, RegistersAndTracksThroughTheServedPath) {
+    int code = -1;
+    std::string out;
+    // The shared data's CT/MRI meshes in mm, and the bunny (in metres: skipped, and said so).
+    std::string meshes;
+    for (const char* name : {"face_ct.ply", "head_skin_ct.ply", "pelvis_sacrum_vhm.ply", "skull_ct.ply",
+                             "spine_lumbar_L1-L5_ct3mm.ply", "spine_lumbar_L1-L5_vhm.ply", "tibia_left_vhf.ply",
+                             "vertebra_L3_vhm.ply", "bunny.ply"})
+        meshes += " '" + test::shared_data(name).string() + "'";
+    const auto j = suite(meshes, "static", code, out);
+    EXPECT_EQ(code, kRotationGapDeg.empty() ? 0 : 1) << out;  // exit 1 while a row misses a target
+    expect_every_row_meets_the_targets(j, 8, out);
+    ASSERT_EQ(j["skipped"].size(), 1u) << out;
+}
+
+TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
+    int code = -1;
+    std::string out;
+    const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "moving", code, out);
+    EXPECT_EQ(code, 0) << out;
+    expect_every_row_meets_the_targets(j, 1, out);
+}
+
+}  // namespace
+}  // namespace easyreg
