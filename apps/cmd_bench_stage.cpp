@@ -166,8 +166,8 @@ int run_bench_stage(const BenchStageArgs& a) {
             conditions.push_back(c);
     spdlog::set_level(spdlog::level::warn);
     std::vector<ConditionResult> results;
-    std::cout << std::left << std::setw(8) << "cond." << std::setw(7) << "unit" << std::setw(22) << "registration med (IQR)"
-              << std::setw(22) << "tracking med (IQR)" << std::setw(8) << "paper" << "refused reg/trk\n";
+    std::cout << std::left << std::setw(8) << "cond." << std::setw(7) << "unit" << std::setw(24) << "registration med (IQR)"
+              << std::setw(24) << "tracking med (IQR)" << std::setw(8) << "paper" << "refused reg/trk\n";
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& c : conditions) {
         results.push_back(run_condition(mesh, model, camera, c, a));
@@ -175,8 +175,8 @@ int run_bench_stage(const BenchStageArgs& a) {
         const auto paper = paper_registration_figure(c.name);
         std::ostringstream p;
         if (paper) p << *paper;
-        std::cout << std::left << std::setw(8) << c.name << std::setw(7) << (c.rotation ? "deg" : "mm") << std::setw(22)
-                  << cell(r.registration) << std::setw(22) << cell(r.tracking) << std::setw(8) << (paper ? p.str() : "-")
+        std::cout << std::left << std::setw(8) << c.name << std::setw(7) << (c.rotation ? "deg" : "mm") << std::setw(24)
+                  << cell(r.registration) << std::setw(24) << cell(r.tracking) << std::setw(8) << (paper ? p.str() : "-")
                   << r.registration.refused << "/" << r.registration.poses << ", " << r.tracking.refused << "/"
                   << r.tracking.poses << "\n"
                   << std::flush;

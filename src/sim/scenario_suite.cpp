@@ -8,6 +8,12 @@ namespace {
 // Static scenes run 2 s: registration needs well under 1 s and tracking then has 60+ frames.
 constexpr int kStaticFrames = 90;
 
+void sway(Motion& m, const Vec3& amplitude_mm, double hz, const Vec3& jitter_deg) {
+    m.sway_amplitude_mm = amplitude_mm;
+    m.sway_hz = hz;
+    m.rotation_jitter_deg = jitter_deg;
+}
+
 NamedScenario make_static(const TriangleMesh& mesh) {
     Scenario s = make_scenario(mesh);
     s.frames = kStaticFrames;
@@ -19,12 +25,8 @@ NamedScenario make_moving(const TriangleMesh& mesh) {
     // 30 deg/s; one full period.
     Scenario s = make_scenario(mesh);
     s.frames = 180;
-    s.anatomy_motion.sway_amplitude_mm = Vec3(55.6, 29.4, 9.8);
-    s.anatomy_motion.sway_hz = 0.25;
-    s.anatomy_motion.rotation_jitter_deg = Vec3(13.4, 7.7, 8.1);
-    s.head_motion.sway_amplitude_mm = Vec3(20, 10, 5);
-    s.head_motion.sway_hz = 0.3;
-    s.head_motion.rotation_jitter_deg = Vec3(2, 2, 1);
+    sway(s.anatomy_motion, Vec3(55.6, 29.4, 9.8), 0.25, Vec3(13.4, 7.7, 8.1));
+    sway(s.head_motion, Vec3(20, 10, 5), 0.3, Vec3(2, 2, 1));
     return {"moving", "one period of moving.json's sway (100 mm/s, 30 deg/s peaks)", s};
 }
 
@@ -33,9 +35,7 @@ NamedScenario make_occlusion(const TriangleMesh& mesh) {
     // way from the eye, large enough to hide the anatomy's bounding sphere from there.
     Scenario s = make_scenario(mesh);
     s.frames = 180;
-    s.anatomy_motion.sway_amplitude_mm = Vec3(20, 10, 3);
-    s.anatomy_motion.sway_hz = 0.25;
-    s.anatomy_motion.rotation_jitter_deg = Vec3(3, 2, 2);
+    sway(s.anatomy_motion, Vec3(20, 10, 3), 0.25, Vec3(3, 2, 2));
     const Vec3 eye = s.T_world_camera(2.0).translation();
     const Vec3 centre = s.anatomy_pivot_world;
     const double r_anatomy = 0.5 * bounding_box(mesh.vertices).size().norm() + 30.0;  // + the sway

@@ -26,8 +26,8 @@ struct StageCondition {
 struct StageTiming {
     int poses_per_position = 50;     ///< the paper's 50 poses at each position
     double settle_s = 0.2;           ///< held before recording starts
-    double speed_mm_s = 10.0;        ///< stage translation speed
-    double angular_speed_deg_s = 15.0;
+    double speed_mm_s = 20.0;        ///< stage translation speed
+    double angular_speed_deg_s = 30.0;
 };
 
 struct StageHold {
