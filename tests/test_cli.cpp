@@ -344,7 +344,7 @@ TEST(Cli, ServeAndSimulateConnectOverLoopbackThenReplay) {
         else std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     ASSERT_GT(port, 0) << "the server did not say where it listens";
-    auto r = run("simulate --model " + q(mesh) + " --frames 45 --connect 127.0.0.1:" + std::to_string(port) + " --json " +
+    auto r = run("simulate --model " + q(mesh) + " --frames 90 --connect 127.0.0.1:" + std::to_string(port) + " --json " +
                  q(dir / "report.json"));
     kill(pid, SIGINT);
     for (int i = 0; i < 100 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -357,18 +357,19 @@ TEST(Cli, ServeAndSimulateConnectOverLoopbackThenReplay) {
     std::ifstream slog(log);
     const std::string server_log((std::istreambuf_iterator<char>(slog)), std::istreambuf_iterator<char>());
     EXPECT_NE(server_log.find("recording"), std::string::npos) << server_log;
-    EXPECT_NE(server_log.find(" fps  processed "), std::string::npos) << server_log;  // the 1 Hz status line
-    EXPECT_NE(server_log.find("frames received 45,"), std::string::npos) << server_log;  // the closing summary
+    // The 1 Hz status line: hence 2 s of frames (a 1 s session ended before the first tick once in CI).
+    EXPECT_NE(server_log.find(" fps  processed "), std::string::npos) << server_log;
+    EXPECT_NE(server_log.find("frames received 90,"), std::string::npos) << server_log;  // the closing summary
 
     // The served recording replays through the same pipeline.
     r = run("replay " + q(rec) + " --model " + q(mesh) + " --poses " + q(dir / "poses.jsonl"));
     ASSERT_EQ(r.code, 0) << r.out;
-    EXPECT_NE(r.out.find("replayed 45 frames"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("replayed 90 frames"), std::string::npos) << r.out;
     std::ifstream poses(dir / "poses.jsonl");
     int tracking = 0, lines = 0;
     for (std::string line; std::getline(poses, line); ++lines)
         tracking += nlohmann::json::parse(line)["state"] == "TRACKING";
-    EXPECT_EQ(lines, 45);
+    EXPECT_EQ(lines, 90);
     EXPECT_GE(tracking, 40);
 }
 
