@@ -11,6 +11,11 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "easyreg/core/model_prep.hpp"
+#include "easyreg/io/anatomy_io.hpp"
+#include "easyreg/sim/scenario_suite.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
+#include "easyreg/tracking/pipeline.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -83,6 +88,35 @@ TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
     const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "moving", code, out);
     EXPECT_EQ(code, 0) << out;
     expect_every_row_meets_the_targets(j, 1, out);
+}
+
+TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
+    // The head skin from 800 mm: a fresh registration on each of 30 frames, as the stage
+    // experiment's registration module does. Without the confirmation rule 3 of them (frames
+    // 6, 7, 22) registered a ~175-degree flip 44 mm off at overlap 0.77-0.80, each found by
+    // one attempt of four; the served suite tracked such a flip for 82 frames.
+    const TriangleMesh mesh = load_anatomy_mesh(test::shared_data("head_skin_ct.ply"), LengthUnit::millimetre);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const auto camera = std::shared_ptr<const CameraModel>(&test::ahat_camera(), [](const CameraModel*) {});
+    const sim::Simulator simulator(mesh, *camera, sim::suite_scenario("distant", mesh).scenario);
+    TrackingPipeline pipeline(model, camera);
+    const sim::SimulatedFrame first = simulator.render(0);
+    const net::SimulatedUserInputs in = net::simulated_user_inputs(simulator, first, model, *camera, {});
+    pipeline.set_region(in.roi->region, in.roi->frame);
+    (void)pipeline.fit_correction(first.frame, in.tool_points->points_mm, in.tool_points->frame);
+    const Vec3 centre = bounding_box(model.points).center();
+    int right = 0, wrong = 0;
+    for (int f = 0; f < 30; ++f) {
+        const sim::SimulatedFrame sf = f == 0 ? first : simulator.render(f);
+        pipeline.request_registration();
+        const FrameResult r = pipeline.process(sf.frame);
+        if (!r.pose_valid) continue;
+        const double error_mm = pose_error(r.T_camera_model, sf.T_camera_model, centre).translation_mm;
+        (error_mm > 5.0 ? wrong : right) += 1;
+        EXPECT_LT(error_mm, 5.0) << "frame " << f;
+    }
+    EXPECT_EQ(wrong, 0);
+    EXPECT_GE(right, 3);  // frames 5, 9, 21, 24, 26, 27 are confirmed
 }
 
 }  // namespace

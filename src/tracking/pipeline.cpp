@@ -228,7 +228,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     };
     if (static_cast<int>(scene.size()) < params_.gate.min_scene_points) return fail(PoseReason::too_few_points);
     const GlobalResult g = global_->register_scene(scene);
-    if (!g.valid) {
+    if (!g.valid || (params_.require_confirmed_registration && !g.confirmed)) {
         out.T_camera_model = g.T_camera_model;  // the best candidate, for the picture of a refusal
         return fail(PoseReason::registration_failed);
     }

@@ -53,6 +53,12 @@ struct PipelineParams {
     /// wall-clock safety net.
     GlobalRegistrationParams global = deterministic_global_params();
     double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
+    /// Only a registration a second, independent attempt found again (GlobalResult::confirmed)
+    /// is tracked; else the next frame registers afresh. Unconfirmed poses were the only wrong
+    /// ones: the head skin seen from 800 mm registered a ~175-degree flip (44 mm off) on 10 of
+    /// 90 frames, every one unconfirmed, at overlaps (0.77-0.80) a validation threshold cannot
+    /// tell from right ones (docs/benchmarks.md, "Every anatomy").
+    bool require_confirmed_registration = true;
     double velocity_smoothing = 0.5;        ///< weight of the newest finite difference
     /// Frames further apart than this start tracking from the constant-velocity prediction;
     /// closer ones (a 45 Hz stream) from the last pose, the paper's rule, where prediction
