@@ -1,12 +1,14 @@
 // easyreg bench stage: the paper's stage experiment in simulation (docs/benchmarks.md,
 // "Stage experiment"). A 3D-printed anatomy is moved between stage positions and held still at
-// each while poses are recorded, through the session's own pipeline (the code `serve` runs):
-// the registration module registers afresh on every held frame, the tracking module tracks
-// through the whole motion. The depth correction is fitted once, from tool points traced at
+// each while poses are recorded, through the session core (the code `serve` and `replay` run,
+// the simulator as its frame source): the registration module registers afresh on every held
+// frame (a "register now" COMMAND before each), the tracking module tracks through the whole
+// motion. The depth correction is fitted once, from tool points traced at
 // the start, as in the paper.
 #include <spdlog/spdlog.h>
 
-#include <fstream>
+#include <map>
+#include <mutex>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -17,7 +19,8 @@
 #include "easyreg/bench/stage_errors.hpp"
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/io/file_util.hpp"
-#include "easyreg/sim/simulated_headset.hpp"
+#include "easyreg/session/session_core.hpp"
+#include "easyreg/sim/simulator_source.hpp"
 #include "easyreg/sim/stage_plan.hpp"
 #include "easyreg/tracking/pipeline.hpp"
 #include "svg_plot.hpp"
@@ -53,10 +56,51 @@ struct ConditionResult {
     double correction_reduction = 0.0;
 };
 
-/// Region and tool-point correction from the first frame, as the simulated user gives them.
-void prepare_pipeline(TrackingPipeline& p, const net::SimulatedUserInputs& in, const Frame& first) {
-    if (in.roi) p.set_region(in.roi->region, in.roi->frame);
-    if (in.tool_points) (void)p.fit_correction(first, in.tool_points->points_mm, in.tool_points->frame);
+/// The world-frame pose of every TRACKING result, by frame index, and the correction's
+/// reduction from the session's own STATUS.
+struct PoseCollector : session::SessionSink {
+    void on_frame(const session::SessionFrame& f) override {
+        if (!f.result) return;
+        std::lock_guard lock(mutex);
+        auto& slot = poses[f.result->frame_sequence];
+        if (f.result->pose_valid && f.result->T_world_model) slot = *f.result->T_world_model;
+    }
+    void on_status(const session::StatusEvent& s, std::uint64_t) override {
+        std::lock_guard lock(mutex);
+        if (const auto* c = std::get_if<session::CorrectionApplied>(&s)) correction_reduction = c->reduction;
+    }
+    std::mutex mutex;
+    std::map<std::uint64_t, std::optional<Pose>> poses;  ///< frames processed; empty: not TRACKING
+    double correction_reduction = 0.0;
+};
+
+/// One module through the session core, as `serve` and `replay` run it: the simulator as the
+/// frame source (the simulated user's region and tool points with the first frame), `plan`
+/// saying which frames it plays and whether a "register now" COMMAND precedes each.
+std::shared_ptr<PoseCollector> run_module(const sim::Simulator& simulator, const PointCloud& model,
+                                          const std::shared_ptr<const CameraModel>& camera, sim::SimulatorSourcePlan plan) {
+    TrackingPipeline pipeline(model, camera);
+    session::SessionCore core(pipeline);
+    auto collector = std::make_shared<PoseCollector>();
+    const std::size_t frames = plan.frames.empty() ? static_cast<std::size_t>(simulator.scenario().frames) : plan.frames.size();
+    core.add_sink(collector, {"stage", frames + 1});  // keeps every frame: the source is not live
+    sim::SimulatorSource source(simulator, model, camera, {}, std::move(plan));
+    core.run(source);
+    return collector;
+}
+
+/// The held frames' poses by position, and the count of held frames without one.
+ModuleResult held_poses(const PoseCollector& c, const sim::StagePlan& plan, std::vector<std::vector<Pose>>& by_position) {
+    ModuleResult m;
+    by_position.assign(plan.holds.size(), {});
+    for (std::size_t k = 0; k < plan.holds.size(); ++k)
+        for (int f = plan.holds[k].first_frame; f < plan.holds[k].first_frame + plan.holds[k].frames; ++f) {
+            ++m.poses;
+            const auto it = c.poses.find(static_cast<std::uint64_t>(f));
+            if (it != c.poses.end() && it->second) by_position[k].push_back(*it->second);
+            else ++m.refused;
+        }
+    return m;
 }
 
 ConditionResult run_condition(const TriangleMesh& mesh, const PointCloud& model, const std::shared_ptr<const CameraModel>& camera,
@@ -65,39 +109,22 @@ ConditionResult run_condition(const TriangleMesh& mesh, const PointCloud& model,
     timing.poses_per_position = a.poses;
     const sim::StagePlan plan = sim::make_stage_plan(mesh, c, timing);
     const sim::Simulator simulator(mesh, *camera, plan.scenario);
-    TrackingPipeline tracking(model, camera), registration(model, camera);
-    const sim::SimulatedFrame first = simulator.render(0);
-    const net::SimulatedUserInputs inputs = net::simulated_user_inputs(simulator, first, model, *camera, {});
-    prepare_pipeline(tracking, inputs, first.frame);
-    prepare_pipeline(registration, inputs, first.frame);
     ConditionResult out;
     out.condition = c;
     out.frames = plan.scenario.frames;
     out.positions = static_cast<int>(plan.holds.size());
-    if (inputs.tool_points) {
-        TrackingPipeline probe(model, camera);
-        out.correction_reduction = probe.fit_correction(first.frame, inputs.tool_points->points_mm, inputs.tool_points->frame).reduction;
-    }
+    // Tracking: every frame, through the motion. Registration: only the held frames, each
+    // registered afresh.
+    std::cerr << c.name << ": tracking module\r" << std::flush;
+    const auto tracked = run_module(simulator, model, camera, {});
+    sim::SimulatorSourcePlan held{{}, true};
+    for (const auto& h : plan.holds)
+        for (int f = h.first_frame; f < h.first_frame + h.frames; ++f) held.frames.push_back(f);
+    std::cerr << c.name << ": registration module\r" << std::flush;
+    const auto registered = run_module(simulator, model, camera, std::move(held));
+    std::cerr << std::string(40, ' ') << "\r";
+    out.correction_reduction = tracked->correction_reduction;
 
-    std::vector<std::vector<Pose>> reg_poses(plan.holds.size()), trk_poses(plan.holds.size());
-    std::size_t hold = 0;
-    for (int f = 0; f < plan.scenario.frames; ++f) {
-        const sim::SimulatedFrame sf = f == 0 ? first : simulator.render(f);
-        const FrameResult t = tracking.process(sf.frame);
-        while (hold < plan.holds.size() && f >= plan.holds[hold].first_frame + plan.holds[hold].frames) ++hold;
-        const bool held = hold < plan.holds.size() && f >= plan.holds[hold].first_frame;
-        if (!held) continue;
-        if (t.pose_valid && t.T_world_model) trk_poses[hold].push_back(*t.T_world_model);
-        ++out.tracking.poses;
-        out.tracking.refused += t.pose_valid ? 0 : 1;
-        registration.request_registration();
-        const FrameResult r = registration.process(sf.frame);
-        if (r.pose_valid && r.T_world_model) reg_poses[hold].push_back(*r.T_world_model);
-        ++out.registration.poses;
-        out.registration.refused += r.pose_valid ? 0 : 1;
-        if (f % 45 == 0) std::cerr << "\r" << c.name << ": frame " << f + 1 << "/" << plan.scenario.frames << std::flush;
-    }
-    std::cerr << "\r" << std::string(40, ' ') << "\r";
     std::vector<Vec3> offsets;
     std::vector<double> rotations;
     for (const auto& h : plan.holds) {
@@ -105,8 +132,11 @@ ConditionResult run_condition(const TriangleMesh& mesh, const PointCloud& model,
         rotations.push_back(h.rotation_deg);
     }
     const Vec3 centre = bounding_box(model.points).center();
-    out.registration.stats = bench::stage_relative_errors(reg_poses, offsets, rotations, c.rotation, centre, a.samples, 1);
-    out.tracking.stats = bench::stage_relative_errors(trk_poses, offsets, rotations, c.rotation, centre, a.samples, 2);
+    std::vector<std::vector<Pose>> poses;
+    out.registration = held_poses(*registered, plan, poses);
+    out.registration.stats = bench::stage_relative_errors(poses, offsets, rotations, c.rotation, centre, a.samples, 1);
+    out.tracking = held_poses(*tracked, plan, poses);
+    out.tracking.stats = bench::stage_relative_errors(poses, offsets, rotations, c.rotation, centre, a.samples, 2);
     return out;
 }
 
