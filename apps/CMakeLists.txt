@@ -1,6 +1,7 @@
 add_executable(easyreg
   main.cpp
   cli_common.cpp
+  token_options.cpp
   cmd_prepare.cpp
   cmd_simulate.cpp
   cmd_inspect.cpp

@@ -15,6 +15,7 @@
 #include "easyreg/net/server.hpp"
 #include "easyreg/sim/scenario_suite.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -180,7 +181,7 @@ int run_session_suite(const SessionSuiteArgs& a) {
     if (!a.json.empty()) {
         nlohmann::json out = {{"runs", a.runs}, {"rows", rows}, {"skipped", nlohmann::json::array()}};
         for (const auto& [name, why] : skipped) out["skipped"].push_back({{"mesh", name}, {"why", why}});
-        write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+        write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     }
     return failed == 0 ? kOk : kFailed;
 }

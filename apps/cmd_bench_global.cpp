@@ -15,6 +15,7 @@
 #include "easyreg/registration/global_registration.hpp"
 #include "easyreg/bench/registration_trial.hpp"
 #include "easyreg/sim/sensor_model.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -228,7 +229,7 @@ int run_bench_global(const BenchGlobalArgs& a) {
               << out["overall"]["wrong_but_valid"] << ", median " << out["overall"]["median_time_ms"].get<double>()
               << " ms, p95 " << out["overall"]["p95_time_ms"].get<double>() << " ms\n";
     if (!a.json.empty())
-        write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+        write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     return kOk;
 }
 

@@ -15,6 +15,7 @@
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/registration/icp.hpp"
 #include "svg_plot.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -233,7 +234,7 @@ int run_bench_icp(const BenchIcpArgs& a) {
     for (const auto& bm : meshes) out["meshes"].push_back(bm.name);
     for (const auto& [name, why] : skipped) out["skipped"][name] = why;
     print_table(out);
-    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     if (!a.plot.empty()) write_file_atomically(a.plot, [&](std::ostream& os) { os << plot_svg(out, p); });
     return kOk;
 }

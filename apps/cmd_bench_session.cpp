@@ -32,6 +32,7 @@
 #include "easyreg/view/web_view.hpp"
 #include "easyreg/sim/scenario.hpp"
 #include "easyreg/sim/scenario_suite.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -250,7 +251,7 @@ int run_bench_session(const BenchSessionArgs& a) {
         std::cout << "  " << std::left << std::setw(24) << name << std::setprecision(4) << median(v) << "\n";
     }
     out["median"] = med;
-    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     return kOk;
 }
 

@@ -24,6 +24,7 @@
 #include "easyreg/sim/stage_plan.hpp"
 #include "easyreg/tracking/pipeline.hpp"
 #include "svg_plot.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -80,7 +81,11 @@ struct PoseCollector : session::SessionSink {
 /// saying which frames it plays and whether a "register now" COMMAND precedes each.
 std::shared_ptr<PoseCollector> run_module(const sim::Simulator& simulator, const PointCloud& model,
                                           const std::shared_ptr<const CameraModel>& camera, sim::SimulatorSourcePlan plan) {
-    TrackingPipeline pipeline(model, camera);
+    // The phantom is 3D-printed: PLA reads more than 10 mm far (the seed paper), beyond the
+    // default limit for a patient's skin, so the correction limit is raised as a user would.
+    PipelineParams params;
+    params.correction_limits.max_offset_mm = 20.0;
+    TrackingPipeline pipeline(model, camera, params);
     session::SessionCore core(pipeline);
     auto collector = std::make_shared<PoseCollector>();
     const std::size_t frames = plan.frames.empty() ? static_cast<std::size_t>(simulator.scenario().frames) : plan.frames.size();
@@ -230,7 +235,7 @@ int run_bench_stage(const BenchStageArgs& a) {
                                     {"poses_per_position", a.poses},
                                     {"samples", a.samples},
                                     {"conditions", rows}};
-        write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+        write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     }
     if (!a.svg.empty()) write_file_atomically(a.svg, [&](std::ostream& os) { os << stage_svg(results); });
     return kOk;

@@ -16,6 +16,7 @@
 #include "easyreg/bench/registration_trial.hpp"
 #include "easyreg/sim/sensor_model.hpp"
 #include "easyreg/sim/simulator.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -153,7 +154,7 @@ int run_bench_tracking(const BenchTrackingArgs& a) {
                   << s["p95_rotation_error_deg"].get<double>() << std::setw(8) << s["frames_over_5mm"].get<int>()
                   << std::setprecision(0) << std::setw(8) << s["median_scene_points"].get<double>() << "\n";
     }
-    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     return kOk;
 }
 

@@ -19,6 +19,7 @@
 #include "easyreg/core/median_frame.hpp"
 #include "easyreg/io/image_io.hpp"
 #include "easyreg/io/recording.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -37,7 +38,7 @@ int run_fov(const FovArgs& a) {
         const nlohmann::json j = {{"horizontal_deg", f.horizontal_deg}, {"vertical_deg", f.vertical_deg},
                                   {"axis_pixel", {f.axis_u, f.axis_v}}, {"model", camera->kind()},
                                   {"width", camera->width()}, {"height", camera->height()}};
-        write_file_atomically(a.json, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+        write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(j, 2) << "\n"; });
     }
     return kOk;
 }
@@ -252,7 +253,7 @@ int run_intrinsics(const IntrinsicsArgs& a) {
         written.push_back(a.output);
         save_corner_coverage_png(coverage, c.width, c.height, all_corners);
         written.push_back(coverage);
-        if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << rep.dump(2) << "\n"; });
+        if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(rep, 2) << "\n"; });
     } catch (...) {
         for (const auto& f : written) std::filesystem::remove(f);
         throw;
@@ -302,7 +303,7 @@ int run_extrinsics(const ExtrinsicsArgs& a) {
                               {"rmse_rgb_in_ahat_px", r.rmse_rgb_in_ahat_px},
                               {"rmse_rgb_in_ahat_px_svd", r.rmse_rgb_in_ahat_px_svd},
                               {"rmse_joint_px", r.rmse_joint_px}, {"views", r.views}};
-    write_file_atomically(a.output, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    write_file_atomically(a.output, [&](std::ostream& os) { os << dump_json(j, 2) << "\n"; });
     return kOk;
 }
 

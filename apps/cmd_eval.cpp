@@ -11,6 +11,7 @@
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/io/recording.hpp"
 #include "svg_plot.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -87,7 +88,7 @@ int run_depth_accuracy(const EvalArgs& a) {
     const nlohmann::json out = {{"recording", std::filesystem::path(a.recording).filename().string()},
                                 {"radius_mm", a.radius_mm}, {"tape_min_ab", a.tape_min_ab},
                                 {"frames", frames}, {"patches", summary}};
-    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+    if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
     if (!a.plot.empty()) {
         PlotSpec spec{"AHAT depth error around retro-reflective patches", "point-to-plane error δ (mm, > 0 reads far)",
                       "cumulative share of points", false, 1};

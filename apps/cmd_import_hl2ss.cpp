@@ -10,6 +10,7 @@
 #include "easyreg/io/hl2ss_files.hpp"
 #include "easyreg/io/json_codec.hpp"
 #include "easyreg/io/recording.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -34,7 +35,7 @@ int run_import(const ImportArgs& a) {
     std::uint64_t frames = 0, without_pose = 0;
     write_via_temporary(a.output, [&](const std::filesystem::path& tmp) {
         // The recorder's user data is free bytes: anything not UTF-8 is replaced, never fatal.
-        RecordingWriter writer(tmp, *cal.camera, meta.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+        RecordingWriter writer(tmp, *cal.camera, dump_json(meta));
         while (auto p = reader.next()) {
             without_pose += !p->frame.T_world_rig.has_value();
             writer.append(p->frame);

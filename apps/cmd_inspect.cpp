@@ -4,6 +4,7 @@
 
 #include "cli_common.hpp"
 #include "easyreg/io/hl2ss_files.hpp"
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/io/recording_summary.hpp"
 
 namespace easyreg::cli {
@@ -16,7 +17,7 @@ struct InspectArgs {
 };
 
 nlohmann::json to_json(const RecordingSummary& s) {
-    nlohmann::json meta = nlohmann::json::parse(s.metadata_json, nullptr, false);
+    nlohmann::json meta = parse_json_or_discarded(s.metadata_json);
     if (meta.is_discarded()) meta = s.metadata_json;
     return {{"frames", s.frames},
             {"duration_s", s.duration_s},
@@ -45,7 +46,7 @@ int run_inspect(const InspectArgs& a) {
                                    ? summarize_hl2ss_recording(a.recording, a.hl2ss_calibration)
                                    : summarize_recording(a.recording);
     if (a.json) {
-        std::cout << to_json(s).dump(2) << "\n";
+        std::cout << dump_json(to_json(s), 2) << "\n";
         return kOk;
     }
     std::cout << a.recording << "\n"

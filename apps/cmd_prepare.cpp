@@ -1,4 +1,6 @@
 // easyreg prepare MESH -o MODEL.ply: CT/MRI surface -> evenly sampled model cloud with normals.
+#include <unistd.h>
+
 #include <iostream>
 #include <sstream>
 
@@ -27,6 +29,17 @@ int run_prepare(const PrepareArgs& a) {
     SamplingParams params;
     params.points = a.points;
     params.seed = a.seed;
+    // Thinning is the long step (seconds for 10^5 points): on a terminal, say how far it is.
+    const bool tty = isatty(STDERR_FILENO);
+    int shown = -1;
+    if (tty)
+        params.progress = [&shown](std::size_t done, std::size_t total) {
+            const int percent = static_cast<int>(100 * done / total);
+            if (percent == shown) return;
+            shown = percent;
+            std::cerr << "\rthinning to " << total << " points: " << percent << " %" << (done == total ? "\n" : "")
+                      << std::flush;
+        };
     PreparedModel model;
     const bool from_mesh = surface.is_mesh();
     if (from_mesh) {

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "token_options.hpp"
 #include "igtl_options.hpp"
 #include "view_options.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
@@ -20,6 +21,7 @@
 #include "easyreg/session/recording_source.hpp"
 #include "easyreg/session/report.hpp"
 #include "easyreg/session/session_core.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -32,6 +34,7 @@ struct ReplayArgs {
     ViewArgs view;
     int port = -1;  ///< viewers (display apps) on our protocol
     std::string bind = "127.0.0.1", token;
+    TokenArgs token_args;
     double wait_for_viewer_s = 0.0;
 };
 
@@ -71,7 +74,8 @@ std::unique_ptr<net::Server> start_viewer_server(const ReplayArgs& a, net::Sessi
     return server;
 }
 
-int run_replay(const ReplayArgs& a) {
+int run_replay(ReplayArgs a) {
+    a.token = resolve_token(a.token_args, true);
     net::SessionConfig config;
     if (!a.config.empty()) net::apply_config_file(a.config, config);
     if (!a.roi.empty() && (a.roi.size() != 4 || a.roi[3] <= 0)) throw UsageError("--roi takes X,Y,Z,RADIUS (camera frame, mm)");
@@ -131,7 +135,7 @@ int run_replay(const ReplayArgs& a) {
         session::ReportContext ctx;
         ctx.model_centre = bounding_box(model.points).center();
         ctx.registration_ms = report->registration_ms();
-        const std::string text = session::report_to_json(session::score_session(report->outcomes(), ctx)).dump(2);
+        const std::string text = dump_json(session::report_to_json(session::score_session(report->outcomes(), ctx)), 2);
         if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << text << "\n"; });
         if (report->has_truth()) std::cout << text << "\n";
     }
@@ -163,8 +167,8 @@ void register_replay(CLI::App& app) {
                                           "replay in real time")->check(CLI::Range(0, 65535));
     cmd->add_option("--bind", args->bind, "with --port: address to listen on; beyond loopback a --token is required")
         ->capture_default_str();
-    cmd->add_option("--token", args->token, "with --port or --ui-port beyond loopback: the shared secret viewers and the "
-                                            "web view's page must send");
+    add_token_options(*cmd, args->token_args, "with --port or --ui-port: the shared secret viewers and the web view must send "
+                                              "(required beyond loopback)");
     cmd->add_option("--wait-for-viewer", args->wait_for_viewer_s, "with --port: wait up to this long for a viewer before "
                                                                   "the first frame")->check(CLI::NonNegativeNumber);
     cmd->callback([args] { run_guarded("replay", [&] { return run_replay(*args); }); });

@@ -7,8 +7,10 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "token_options.hpp"
 #include "igtl_options.hpp"
 #include "view_options.hpp"
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/io/depth_correction_io.hpp"
 #include "easyreg/net/hl2ss_source.hpp"
 #include "easyreg/net/log_sink.hpp"
@@ -21,6 +23,8 @@ namespace {
 
 struct ServeArgs {
     std::string model, bind = "127.0.0.1", token, camera, correction, record, config;
+    TokenArgs token_args;
+    bool overwrite = false;
     int port = 9100;
     double max_seconds = 0.0;
     IgtlArgs igtl;
@@ -28,6 +32,17 @@ struct ServeArgs {
     std::string hl2ss, hl2ss_calibration;
     int hl2ss_port = 3804, hl2ss_divisor = 1;
 };
+
+/// Said last, so it is the line an operator sees: the recording they asked for is incomplete.
+int recording_outcome(const session::RecordingSink* recorder, const std::string& path, int rc) {
+    if (!recorder) return rc;
+    if (const auto why = recorder->failure(); !why.empty()) {
+        spdlog::error("recording {} FAILED: {}; the frames after it were not recorded", path, why);
+        return rc == kOk ? kOutputError : rc;
+    }
+    spdlog::info("recording {} closed: {} frames", path, recorder->frames_recorded());
+    return rc;
+}
 
 /// `serve --hl2ss HOST`: the headset's stock hl2ss app as the source (docs/hl2ss.md); the
 /// protocol port serves viewers only (a display app on the headset).
@@ -70,15 +85,15 @@ int run_hl2ss(const ServeArgs& a, session::SessionCore& core, const session::Rec
     spdlog::info("hl2ss: {} connections, {} reconnects, {} packets ({} without a rig pose); processed {}, dropped {} "
                  "(+{} overflowed)", c.connections, c.reconnects, c.packets, c.without_pose, k.frames_processed,
                  k.frames_dropped, k.frames_overflowed);
-    if (recorder) spdlog::info("recording {} closed: {} frames", a.record, recorder->frames_recorded());
-    return kOk;
+    return recording_outcome(recorder, a.record, kOk);
 }
 
 void log_snapshots(const Views& views, const std::string& dir) {
     if (views.snapshots) spdlog::info("snapshots: {} pictures in {}", views.snapshots->written(), dir);
 }
 
-int run_serve(const ServeArgs& a) {
+int run_serve(ServeArgs a) {
+    a.token = resolve_token(a.token_args, true);
     net::SessionConfig config;
     if (!a.config.empty()) apply_config_file(a.config, config);
     const PointCloud model = load_model_cloud(a.model);
@@ -97,7 +112,8 @@ int run_serve(const ServeArgs& a) {
                                      {"model", std::filesystem::path(a.model).filename().string()},
                                      {"correction", a.correction}};
         recorder = std::make_shared<session::RecordingSink>(
-            a.record, meta.dump(), [&core](session::StatusEvent e) { core.report(std::move(e)); });
+            a.record, dump_json(meta),
+            [&core](session::StatusEvent e) { core.report(std::move(e)); }, a.overwrite);
         // About 6 s of frames (1 MB each) may wait for a slow disk before the oldest is lost.
         core.add_sink(recorder, {"recording", 256});
     }
@@ -139,9 +155,8 @@ int run_serve(const ServeArgs& a) {
         if (c.frames_dropped > 0 || c.failures > 0)
             spdlog::warn("sink {}: {} frames delivered, {} dropped (it fell behind), {} failures", c.name, c.frames_delivered,
                          c.frames_dropped, c.failures);
-    if (recorder) spdlog::info("recording {} closed: {} frames", a.record, recorder->frames_recorded());
     log_snapshots(views, a.view.snapshots);
-    return kOk;
+    return recording_outcome(recorder.get(), a.record, kOk);
 }
 
 }  // namespace
@@ -155,12 +170,14 @@ void register_serve(CLI::App& app) {
     cmd->add_option("--bind", args->bind, "address to listen on; beyond loopback a --token is required")->capture_default_str();
     cmd->add_option("--port", args->port, "TCP port for headsets and viewers (with --hl2ss: viewers only)")
         ->capture_default_str()->check(CLI::Range(0, 65535));
-    cmd->add_option("--token", args->token, "shared secret the headset must send in HELLO");
+    add_token_options(*cmd, args->token_args, "shared secret the headset (and viewers, the web view) must send");
     cmd->add_option("--camera", args->camera, "camera model (.npy table, .json, .ecam, .yaml); default: the bundled AHAT "
                                               "table (a headset's HELLO may send its own)")->check(CLI::ExistingFile);
     cmd->add_option("--correction", args->correction, "region depth correction (calibrate depth-correction -o)")
         ->check(CLI::ExistingFile);
-    cmd->add_option("--record", args->record, "record every frame received (and the session's events) to this .ereg");
+    cmd->add_option("--record", args->record, "record every frame received (and the session's events) to this .ereg; "
+                                              "an existing recording is never replaced unless --overwrite");
+    cmd->add_flag("--overwrite", args->overwrite, "with --record: replace an existing recording of that name");
     cmd->add_option("--config", args->config, "JSON overriding pipeline, gate and server settings (docs/cli.md)")
         ->check(CLI::ExistingFile);
     cmd->add_option("--max-seconds", args->max_seconds, "stop after this long (0: until SIGINT/SIGTERM)")

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "cli_common.hpp"
+#include "token_options.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/io/json_codec.hpp"
 #include "easyreg/io/mesh_io.hpp"
@@ -18,6 +19,7 @@
 #include "easyreg/sim/hl2ss_emulator.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/simulator.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::cli {
 namespace {
@@ -33,6 +35,7 @@ struct SimulateArgs {
     std::string sensor;  ///< --sensor PRESET: replaces the scenario's sensor model
     // --connect: play the headset to a server instead of writing a recording
     std::string connect, token, json;
+    TokenArgs token_args;
     std::string user_inputs;  ///< with -o: the simulated user's region and tool points (events file)
     int repeat = 1;
     int tool_points = 100;
@@ -75,9 +78,9 @@ void write_user_inputs(const SimulateArgs& a, const sim::Simulator& simulator, c
     const PointCloud model = prepare_model_from_mesh(mesh).cloud;
     const auto inputs = net::simulated_user_inputs(simulator, simulator.render(0), model, camera, user_options(a));
     write_file_atomically(a.user_inputs, [&](std::ostream& os) {
-        if (inputs.roi) os << nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.roi)}}.dump() << "\n";
+        if (inputs.roi) os << dump_json(nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.roi)}}) << "\n";
         if (inputs.tool_points)
-            os << nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.tool_points)}}.dump() << "\n";
+            os << dump_json(nlohmann::json{{"before_frame", 0}, {"event", session::event_to_json(*inputs.tool_points)}}) << "\n";
     });
 }
 
@@ -110,16 +113,17 @@ int run_simulate_connect(const SimulateArgs& a, const TriangleMesh& mesh, std::s
     if (tty) std::cerr << "\n";
     for (const auto& e : played.errors) spdlog::warn("server ERROR {}: {}", net::error_code_name(e.code), e.text);
     for (const auto& s : played.status) {
-        const auto j = nlohmann::json::parse(s, nullptr, false);
+        const auto j = parse_json_or_discarded(s);
         if (j.is_object() && j.value("event", "") != "status") spdlog::info("server: {}", s);
     }
-    const std::string report = session::report_to_json(session::score_session(played.frames, played.context)).dump(2);
+    const std::string report = dump_json(session::report_to_json(session::score_session(played.frames, played.context)), 2);
     if (!a.json.empty()) write_file_atomically(a.json, [&](std::ostream& os) { os << report << "\n"; });
     std::cout << report << "\n";
     return kOk;
 }
 
-int run_simulate(const SimulateArgs& a) {
+int run_simulate(SimulateArgs a) {
+    a.token = resolve_token(a.token_args, false);  // the server judges it
     const LengthUnit unit = a.units == "m" ? LengthUnit::metre : LengthUnit::millimetre;
     const TriangleMesh mesh = load_anatomy_mesh(a.mesh, unit);
     std::shared_ptr<const CameraModel> camera = load_camera_or_default(a.camera);
@@ -151,12 +155,12 @@ int run_simulate(const SimulateArgs& a) {
                            {"frames", scenario.frames},
                            {"seed", scenario.seed},
                            {"T_rig_camera", pose_to_json(scenario.T_rig_camera)},
-                           {"scenario", nlohmann::json::parse(scenario_text)},
-                           {"sensor", nlohmann::json::parse(sim::sensor_model_json(scenario.sensor))}};
+                           {"scenario", parse_json(scenario_text, a.scenario.empty() ? "scenario" : a.scenario)},
+                           {"sensor", parse_json(sim::sensor_model_json(scenario.sensor), "sensor model")}};
     // Write to a temporary name and rename at the end: a failed run leaves no half recording.
     sim::Simulator simulator(mesh, *camera, scenario);
     write_via_temporary(a.output, [&](const std::filesystem::path& tmp) {
-        RecordingWriter writer(tmp, *camera, meta.dump());
+        RecordingWriter writer(tmp, *camera, dump_json(meta));
         const bool tty = isatty(STDERR_FILENO);
         for (int k = 0; k < scenario.frames; ++k) {
             const auto f = simulator.render(k);
@@ -189,7 +193,7 @@ void register_simulate(CLI::App& app) {
                                                        "send, as an events file (docs/recording.md)");
     cmd->add_option("--connect", args->connect, "HOST:PORT: play the headset to a running `easyreg serve` in real time "
                                                 "and report the poses against ground truth");
-    cmd->add_option("--token", args->token, "with --connect: the server's token");
+    add_token_options(*cmd, args->token_args, "with --connect: the server's token");
     cmd->add_option("--json", args->json, "with --connect: write the session report (docs/benchmarks.md keys)");
     cmd->add_option("--repeat", args->repeat, "with --connect: play the rendered frames this many times")
         ->capture_default_str()->check(CLI::Range(1, 100000));

@@ -14,6 +14,7 @@ packages=(
   mono-mcs mono-runtime  # compile and run the C# client library (clients/csharp) in its tests
   libcpp-httplib-dev     # the live web view's HTTP server (serve --ui-port)
   chromium chromium-driver python3-selenium  # the web view's test in a real browser
+  clang libclang-rt-14-dev  # libFuzzer and the sanitizers for the fuzz targets (scripts/fuzz.sh)
 )
 # Optional benchmark baseline only (never in the product path); set EASYREG_WITH_OPEN3D=1.
 if [[ "${EASYREG_WITH_OPEN3D:-0}" == "1" ]]; then packages+=(libopen3d-dev); fi

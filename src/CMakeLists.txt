@@ -5,7 +5,9 @@ add_library(easyreg_core STATIC
   core/camera_fov.cpp
   core/depth_accuracy.cpp
   core/camera_model.cpp
+  core/camera_check.cpp
   core/depth_correction.cpp
+  core/farthest_point.cpp
   core/median_frame.cpp
   core/frame_cloud.cpp
   core/geometry.cpp
@@ -21,7 +23,8 @@ target_include_directories(easyreg_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(easyreg_core PUBLIC Eigen3::Eigen)
 target_compile_options(easyreg_core PRIVATE ${EASYREG_WARNINGS})
 
-# File formats: meshes, point clouds, camera files, recordings. PCL only for PCD, privately.
+# File formats: meshes, point clouds, camera files, recordings. Our own parsers (PCD included:
+# PCL's reader crashed on a fuzzed file), OpenCV only for images and the camera YAML.
 add_library(easyreg_io STATIC
   io/camera_io.cpp
   io/crc32.cpp
@@ -31,16 +34,15 @@ add_library(easyreg_io STATIC
   io/anatomy_io.cpp
   io/image_io.cpp
   io/json_codec.cpp
+  io/json_text.cpp
   io/mesh_io.cpp
   io/pcd_io.cpp
   io/ply_io.cpp
   io/recording.cpp
   io/recording_summary.cpp
   io/stl_obj_io.cpp)
-target_link_libraries(easyreg_io PUBLIC easyreg_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB ${PCL_LIBRARIES}
+target_link_libraries(easyreg_io PUBLIC easyreg_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB
   opencv_core opencv_imgproc opencv_imgcodecs)
-target_include_directories(easyreg_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(easyreg_io PRIVATE ${PCL_DEFINITIONS})
 target_compile_options(easyreg_io PRIVATE ${EASYREG_WARNINGS})
 
 # The AHAT simulator.
@@ -69,6 +71,7 @@ add_library(easyreg_registration STATIC
   registration/max_clique.cpp
   registration/anderson.cpp
   registration/depth_correction.cpp
+  registration/correction_plausibility.cpp
   registration/icp.cpp
   registration/icp_pairs.cpp
   registration/icp_point_to_plane.cpp
@@ -141,6 +144,10 @@ add_library(easyreg_net STATIC
   net/hl2ss_wire.cpp
   net/log_sink.cpp
   net/server.cpp
+  net/log_text.cpp
+  net/rate_limit.cpp
+  net/token.cpp
+  net/server_config.cpp
   net/session_config.cpp
   net/socket.cpp)
 target_link_libraries(easyreg_net PUBLIC easyreg_protocol easyreg_session Threads::Threads PRIVATE spdlog::spdlog)
@@ -175,8 +182,9 @@ add_library(easyreg_sim_headset STATIC sim/simulated_headset.cpp sim/simulator_s
 target_link_libraries(easyreg_sim_headset PUBLIC easyreg_sim easyreg_net easyreg_session)
 target_compile_options(easyreg_sim_headset PRIVATE ${EASYREG_WARNINGS})
 
-# libFuzzer target for the message decoder, where clang is the compiler:
+# libFuzzer targets for the message decoder and the file parsers, where clang is the compiler:
 #   CC=clang CXX=clang++ cmake -DEASYREG_FUZZ=ON ...; build/src/fuzz_protocol -max_total_time=60
+# scripts/fuzz.sh builds and runs every target from its seed corpus.
 option(EASYREG_FUZZ "Build the libFuzzer targets for the protocol decoder and the file parsers (clang only)" OFF)
 if(EASYREG_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -200,6 +208,24 @@ if(EASYREG_FUZZ)
   target_link_libraries(fuzz_scenario PRIVATE easyreg_sim)
   target_compile_options(fuzz_scenario PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_scenario PRIVATE -fsanitize=fuzzer,address,undefined)
+  # One target per parser family a user or a peer feeds EasyREG (scripts/fuzz.sh runs them all
+  # from fuzz/corpus/<target>/): .ereg recordings, the surface formats, the events file, the
+  # session config, the camera / depth-correction files and what an hl2ss headset sends.
+  foreach(lib easyreg_session easyreg_net)
+    target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  endforeach()
+  foreach(target fuzz_recording fuzz_mesh fuzz_camera_files fuzz_events fuzz_config fuzz_hl2ss)
+    add_executable(${target} fuzz/${target}.cpp)
+    target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/io)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  endforeach()
+  target_link_libraries(fuzz_recording PRIVATE easyreg_io)
+  target_link_libraries(fuzz_mesh PRIVATE easyreg_io)
+  target_link_libraries(fuzz_camera_files PRIVATE easyreg_io)
+  target_link_libraries(fuzz_events PRIVATE easyreg_session)
+  target_link_libraries(fuzz_config PRIVATE easyreg_net)
+  target_link_libraries(fuzz_hl2ss PRIVATE easyreg_net)  # hl2ss's packets and calibration reply
 endif()
 
 # The declared link graph, for scripts/check-link-deps.py (a ctest test): every library must

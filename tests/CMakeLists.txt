@@ -23,11 +23,15 @@ add_executable(easyreg_tests
   test_tracking.cpp
   test_protocol.cpp
   test_server.cpp
+  test_server_attacks.cpp
+  test_recording_sink.cpp
+  test_correction_plausibility.cpp
   test_session.cpp
   test_viewers.cpp
   test_overlay.cpp
   test_every_anatomy.cpp
-  test_stage.cpp)
+  test_stage.cpp
+  test_hostile_inputs.cpp)
 target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol easyreg_view
   opencv_core opencv_calib3d Ceres::ceres
   nlohmann_json::nlohmann_json GTest::gtest_main)
@@ -46,11 +50,24 @@ target_compile_options(igtl_receive_client PRIVATE -w)  # not our code
 target_compile_definitions(easyreg_tests PRIVATE EASYREG_IGTL_RECEIVE_CLIENT="$<TARGET_FILE:igtl_receive_client>")
 gtest_discover_tests(easyreg_tests DISCOVERY_TIMEOUT 60)
 
+# The load test (a session's latency while attackers run) measures the server, so it runs
+# alone: beside another test the machine's 2 cores, not the server, would set its figures.
+add_executable(easyreg_load_tests test_server_load.cpp)
+target_link_libraries(easyreg_load_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_tracking easyreg_net
+  easyreg_sim_headset easyreg_protocol nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(easyreg_load_tests PRIVATE
+  EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"
+  EASYREG_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+gtest_discover_tests(easyreg_load_tests DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+
 # Every library links what it uses (not only what every executable happens to link).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
   add_test(NAME Build.EveryLibraryLinksWhatItUses
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-link-deps.py ${PROJECT_BINARY_DIR})
+  # Every JSON parse and dump goes through easyreg/io/json_text.hpp (nesting bound, UTF-8 replace).
+  add_test(NAME Build.JsonGoesThroughJsonText
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-json-sites.py ${PROJECT_SOURCE_DIR})
 endif()
 
 # The C# client library (clients/csharp), compiled by Debian's Mono (mono-mcs, mono-runtime)

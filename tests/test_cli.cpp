@@ -441,5 +441,42 @@ TEST(Cli, ServeReplayAndSimulateConnectRefuseMistakes) {
     EXPECT_NE(r.out.find("127.0.0.1:" + std::to_string(held)), std::string::npos) << r.out;
 }
 
+TEST(Cli, ServeRefusesAtStartWhatWouldLoseARecordingOrExposeTheSession) {
+    test::TempDir dir;
+    const auto mesh = test::bundled_data("spine_lumbar_L1-L5_vhm.ply");
+    const std::string serve = "serve --model " + q(mesh) + " --port 0 --max-seconds 1 ";
+    // An existing recording (a crash, then the same command line): refused, untouched.
+    const auto rec = dir / "op.ereg";
+    std::ofstream(rec) << "a 442 MB recording";
+    auto r = run(serve + "--record " + q(rec));
+    EXPECT_EQ(r.code, 4) << r.out;
+    EXPECT_NE(r.out.find("--overwrite"), std::string::npos) << r.out;
+    std::ifstream in(rec);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "a 442 MB recording");
+    // An unwritable path: exit 4 at start, not "recording to ..." and nothing recorded.
+    r = run(serve + "--record " + q(dir / "missing" / "x.ereg"));
+    EXPECT_EQ(r.code, 4) << r.out;
+    // Weak tokens, and one from a file (not visible in ps).
+    r = run(serve + "--token ' '");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("white space"), std::string::npos) << r.out;
+    r = run(serve + "--token abc");
+    EXPECT_EQ(r.code, 2) << r.out;
+    std::ofstream(dir / "token") << "a-long-enough-token\n";
+    r = run(serve + "--bind 0.0.0.0 --token-file " + q(dir / "token"));
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("token required"), std::string::npos) << r.out;
+    ::setenv("EASYREG_TOKEN", "from-the-environment", 1);
+    r = run(serve + "--bind 0.0.0.0");
+    ::unsetenv("EASYREG_TOKEN");
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("token required"), std::string::npos) << r.out;
+    // A nonsense config value, named.
+    std::ofstream(dir / "c.json") << R"({"server": {"send_timeout_s": -1}})";
+    r = run(serve + "--config " + q(dir / "c.json"));
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("server.send_timeout_s"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace easyreg

@@ -279,7 +279,7 @@ TEST(CSharpClient, DisplayRatePoseFollowsTheMovingAnatomyBetweenFrames) {
 
 TEST(CSharpClient, EventsNameWrongTokenBusyAndShutdown) {
     ServerConfig config = fast_config();
-    config.token = "secret";
+    config.token = "secret-token";
     config.idle_timeout_s = 10.0;  // the silent first headset must hold its slot while Mono starts
     auto h = std::make_unique<Harness>(config);
     const std::string at = "--host 127.0.0.1 --port " + std::to_string(h->server->port());
@@ -290,12 +290,12 @@ TEST(CSharpClient, EventsNameWrongTokenBusyAndShutdown) {
     }
     {
         Client first("127.0.0.1", h->server->port());
-        ASSERT_NO_THROW(say_hello(first, hello("secret")));
-        const Ran r = run(csharp("connect " + at + " --token secret --role headset --seconds 5"));
+        ASSERT_NO_THROW(say_hello(first, hello("secret-token")));
+        const Ran r = run(csharp("connect " + at + " --token secret-token --role headset --seconds 5"));
         EXPECT_NE(r.out.find("error busy"), std::string::npos) << r.out;
     }
     std::this_thread::sleep_for(200ms);  // the first headset's session is closed
-    Background c(csharp("connect " + at + " --token secret --role headset --seconds 20"));
+    Background c(csharp("connect " + at + " --token secret-token --role headset --seconds 20"));
     ASSERT_TRUE(c.wait_for("welcome"));
     h.reset();
     c.finish();

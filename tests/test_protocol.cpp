@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
 
 #include "easyreg/net/protocol.hpp"
+#include "easyreg/core/camera_check.hpp"
+#include "easyreg/io/camera_io.hpp"
 #include "test_support.hpp"
 
 namespace easyreg::net {
@@ -109,10 +112,11 @@ TEST(Protocol, HelloCarriesTheRealUnitRayTable) {
     const Hello out = std::get<Hello>(round_trip(h));
     EXPECT_EQ(out.token, "s3cret");
     EXPECT_EQ(out.device, "HoloLens 2");
-    ASSERT_TRUE(out.camera);
-    EXPECT_EQ(out.camera->width(), 512);
+    EXPECT_FALSE(out.camera);  // built only when asked: after the server checked the token
+    const auto camera = build_hello_camera(out.camera_block);
+    EXPECT_EQ(camera->width(), 512);
     for (const auto& [u, v] : {std::pair{256.0, 256.0}, {100.0, 300.0}, {400.0, 60.0}}) {
-        const auto a = h.camera->ray(u, v), b = out.camera->ray(u, v);
+        const auto a = h.camera->ray(u, v), b = camera->ray(u, v);
         ASSERT_EQ(a.has_value(), b.has_value());
         if (a) EXPECT_LT((*a - *b).norm(), 1e-7);
     }
@@ -238,6 +242,64 @@ TEST(Protocol, MalformedPayloadsAreNamed) {
     EXPECT_EQ(decode_error(with_payload(0x01, hello)), ErrorCode::malformed);
     // HELLO whose token length runs past the message.
     EXPECT_EQ(decode_error(with_payload(0x01, {0xFF, 0x03, 'a'})), ErrorCode::malformed);
+}
+
+/// A pinhole camera block: kind 2, size, fx fy cx cy, five distortion coefficients.
+std::vector<std::uint8_t> pinhole_block(int w, int h, double fx, double fy, double cx, double cy, double k1 = 0) {
+    std::vector<std::uint8_t> b = {2, static_cast<std::uint8_t>(w & 0xFF), static_cast<std::uint8_t>(w >> 8),
+                                   static_cast<std::uint8_t>(h & 0xFF), static_cast<std::uint8_t>(h >> 8)};
+    for (double v : {fx, fy, cx, cy, k1, 0.0, 0.0, 0.0, 0.0}) {
+        std::uint8_t bytes[8];
+        std::memcpy(bytes, &v, 8);
+        b.insert(b.end(), bytes, bytes + 8);
+    }
+    return b;
+}
+
+ErrorCode camera_error(const std::vector<std::uint8_t>& block) {
+    try {
+        (void)build_hello_camera(block);
+    } catch (const ProtocolError& e) {
+        return e.code();
+    }
+    return ErrorCode::internal;  // not refused
+}
+
+TEST(Protocol, HelloCamerasThatMapNoUsableRayAreRefusedAsBadCamera) {
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    EXPECT_NO_THROW((void)build_hello_camera(pinhole_block(512, 512, 250, 250, 256, 256)));
+    EXPECT_EQ(camera_error(pinhole_block(512, 512, nan, 250, 256, 256)), ErrorCode::bad_camera);
+    EXPECT_EQ(camera_error(pinhole_block(512, 512, 250, 250, nan, 256)), ErrorCode::bad_camera);
+    EXPECT_EQ(camera_error(pinhole_block(512, 512, inf, inf, 256, 256)), ErrorCode::bad_camera);
+    EXPECT_EQ(camera_error(pinhole_block(512, 512, 1e-300, 1e-300, 256, 256)), ErrorCode::bad_camera);
+    EXPECT_EQ(camera_error(pinhole_block(512, 512, 250, 250, 256, 256, nan)), ErrorCode::bad_camera);
+    // A unit-ray table that is almost all NaN: one row of real rays, the rest holes.
+    const auto real = load_camera(test::shared_data("ahat/ahat_lut_sttar.npy"));
+    EXPECT_FALSE(camera_usability_problem(*real).has_value()) << *camera_usability_problem(*real);
+    std::vector<std::uint8_t> table = serialize_camera(*real);
+    const float fnan = std::numeric_limits<float>::quiet_NaN();
+    for (std::size_t i = 5 + 12 * 512; i + 4 <= table.size(); i += 4) std::memcpy(&table[i], &fnan, 4);
+    try {
+        (void)build_hello_camera(table);
+        ADD_FAILURE() << "an almost all-NaN table was accepted";
+    } catch (const ProtocolError& e) {
+        EXPECT_EQ(e.code(), ErrorCode::bad_camera);
+        EXPECT_NE(std::string(e.what()).find("usable ray"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Protocol, DecodingAHelloBuildsNoCamera) {
+    // A 77-byte HELLO naming a 1024 x 1024 pinhole: decoding it must cost no per-pixel work
+    // (the server checks the token first and builds the camera off its network thread).
+    Hello h;
+    h.camera_block = pinhole_block(1024, 1024, 500, 500, 512, 512, 0.1);
+    const auto bytes = encode(h, 0);
+    StreamDecoder d;
+    d.feed(bytes.data(), bytes.size());
+    const Hello out = std::get<Hello>(*d.next());
+    EXPECT_FALSE(out.camera);
+    EXPECT_EQ(out.camera_block, h.camera_block);
+    EXPECT_EQ(build_hello_camera(out.camera_block)->width(), 1024);
 }
 
 TEST(Protocol, TwoMessagesInOneReadAndOneSplitAcrossReads) {

@@ -188,7 +188,9 @@ TEST(Server, SecondClientGetsBusyWhileTheFirstKeepsItsSession) {
     {
         Client silent("127.0.0.1", h.server->port());  // connected, no HELLO: holds nothing
         Client second("127.0.0.1", h.server->port());
-        ASSERT_TRUE(second.send(hello()));
+        Hello other = hello();
+        other.device = "another headset";  // the same device may take over its stale session
+        ASSERT_TRUE(second.send(other));
         EXPECT_TRUE(expect_error(second, ErrorCode::busy));
     }
     ASSERT_TRUE(first.send(Ping{77}));

@@ -222,9 +222,14 @@ TEST(SessionCore, AFailingRecordingStopsRecordingNotTracking) {
     TrackingPipeline pipeline(model().cloud, model().camera);
     SessionCore core(pipeline);
     auto rec = std::make_shared<Recorder>();
-    core.add_sink(std::make_shared<RecordingSink>("/nonexistent-dir/x.ereg", "{}",
-                                                  [&core](StatusEvent e) { core.report(std::move(e)); }),
-                  {"recording", 8});
+    // Unwritable from the start is refused at once (RecordingSink tests); here the disk goes
+    // away after the start: the recording's path turns into a directory it cannot write.
+    EXPECT_THROW(RecordingSink("/nonexistent-dir/x.ereg"), OutputError);
+    const test::TempDir dir;
+    auto recording = std::make_shared<RecordingSink>(dir / "x.ereg", "{}", [&core](StatusEvent e) { core.report(std::move(e)); });
+    std::filesystem::remove(dir / "x.ereg");
+    std::filesystem::create_directory(dir / "x.ereg");
+    core.add_sink(recording, {"recording", 8});
     core.add_sink(rec, {"rec", 100});
     ScriptedSource source;
     source.is_live = false;

@@ -165,7 +165,7 @@ TEST(Viewers, AreCappedSendNoFramesAndLeaveTheHeadsetSlotFree) {
     }
     {
         ServerConfig tokened = fast_config();
-        tokened.token = "secret";
+        tokened.token = "secret-token";
         Harness t(tokened);
         Client c("127.0.0.1", t.server->port());
         ASSERT_TRUE(c.send(viewer_hello("wrong")));

@@ -24,6 +24,9 @@ bool cell_of(double u, double v, int w, int h, int& u0, int& v0, double& fu, dou
 UnitRayTableCamera::UnitRayTableCamera(int width, int height, std::vector<Eigen::Vector3f> rays)
     : width_(width), height_(height) {
     if (width < 2 || height < 2) throw std::invalid_argument("unit-ray table must be at least 2x2");
+    if (width > kMaxCameraSide || height > kMaxCameraSide)
+        throw std::invalid_argument("unit-ray table of " + std::to_string(width) + "x" + std::to_string(height) +
+                                    " is larger than " + std::to_string(kMaxCameraSide) + " on a side");
     if (rays.size() != static_cast<std::size_t>(width) * height)
         throw std::invalid_argument("unit-ray table has " + std::to_string(rays.size()) +
                                     " entries, expected " + std::to_string(width * height));
@@ -36,6 +39,12 @@ UnitRayTableCamera::UnitRayTableCamera(int width, int height, std::vector<Eigen:
         // Normalise only what is not unit already, so a table that went through a file
         // (serialised after normalising) comes back bit for bit.
         if (std::abs(r.squaredNorm() - 1.0f) > 1e-6f) r.normalize();
+        // A ray within 0.06 deg of the image plane (or one whose norm overflowed) is a hole:
+        // its x/z would be unbounded, and the inverse grid below is sized from x/z.
+        if (!r.allFinite() || !(r.z() > 1e-3f)) {
+            r.setZero();
+            continue;
+        }
         ++mapped;
     }
     if (mapped == 0) throw std::invalid_argument("unit-ray table maps no pixel (every z <= 0)");
@@ -47,7 +56,7 @@ UnitRayTableCamera::UnitRayTableCamera(int width, int height, std::vector<Eigen:
         if (r.z() > 0.0f)
             inverse_grid_extent_ = std::max<double>(
                 inverse_grid_extent_, std::max(std::abs(r.x() / r.z()), std::abs(r.y() / r.z())));
-    inverse_grid_extent_ *= 1.001;
+    inverse_grid_extent_ = inverse_grid_extent_ > 0.0 ? inverse_grid_extent_ * 1.001 : 1.0;  // one central ray: any extent
     const int n = inverse_grid_size_;
     inverse_grid_.assign(static_cast<std::size_t>(n) * n, Eigen::Vector2f(-1.0f, -1.0f));
     auto cell = [&](double x) {
@@ -205,6 +214,9 @@ void CameraModel::fill_pixel_rays() {
 PinholeCamera::PinholeCamera(const PinholeIntrinsics& k) : k_(k) {
     if (k.width <= 0 || k.height <= 0 || !(k.fx > 0) || !(k.fy > 0))
         throw std::invalid_argument("pinhole camera needs positive width, height, fx and fy");
+    if (k.width > kMaxCameraSide || k.height > kMaxCameraSide)
+        throw std::invalid_argument("pinhole camera of " + std::to_string(k.width) + "x" + std::to_string(k.height) +
+                                    " is larger than " + std::to_string(kMaxCameraSide) + " on a side");
     const auto& d = k_.distortion;
     max_radius_ = 5.0;
     for (double r = 0.0; r < 5.0; r += 1e-3) {
@@ -264,6 +276,9 @@ std::optional<Vec3> PinholeCamera::ray(double u, double v) const {
 FisheyeCamera::FisheyeCamera(const FisheyeIntrinsics& k) : k_(k) {
     if (k.width <= 0 || k.height <= 0 || !(k.fx > 0) || !(k.fy > 0))
         throw std::invalid_argument("fisheye camera needs positive width, height, fx and fy");
+    if (k.width > kMaxCameraSide || k.height > kMaxCameraSide)
+        throw std::invalid_argument("fisheye camera of " + std::to_string(k.width) + "x" + std::to_string(k.height) +
+                                    " is larger than " + std::to_string(kMaxCameraSide) + " on a side");
     max_theta_ = 0.999 * M_PI;
     for (double t = 1e-3; t < 0.999 * M_PI; t += 1e-3) {
         double d = 0.0;

@@ -33,35 +33,6 @@ std::optional<std::string> implausible_units_message(const Aabb& box, LengthUnit
     return msg.str();
 }
 
-std::vector<std::size_t> farthest_point_sample(const std::vector<Vec3>& points, std::size_t count,
-                                               std::size_t first, double* final_radius) {
-    std::vector<std::size_t> chosen;
-    if (points.empty() || count == 0) return chosen;
-    count = std::min(count, points.size());
-    chosen.reserve(count);
-    std::vector<double> d2(points.size(), std::numeric_limits<double>::infinity());
-    std::size_t next = std::min(first, points.size() - 1);
-    double radius2 = 0.0;
-    for (std::size_t k = 0; k < count; ++k) {
-        chosen.push_back(next);
-        const Vec3 c = points[next];
-        double best = -1.0;
-        std::size_t best_i = next;
-        for (std::size_t i = 0; i < points.size(); ++i) {
-            const double d = (points[i] - c).squaredNorm();
-            if (d < d2[i]) d2[i] = d;
-            if (d2[i] > best) {
-                best = d2[i];
-                best_i = i;
-            }
-        }
-        radius2 = best;
-        next = best_i;
-    }
-    if (final_radius) *final_radius = std::sqrt(std::max(radius2, 0.0));
-    return chosen;
-}
-
 namespace {
 
 void check_params(const SamplingParams& p) {
@@ -69,9 +40,9 @@ void check_params(const SamplingParams& p) {
     if (p.oversample < 1) throw std::invalid_argument("oversample must be at least 1");
 }
 
-PreparedModel thin(const PointCloud& candidates, std::size_t count) {
+PreparedModel thin(const PointCloud& candidates, std::size_t count, const SamplingProgress& progress) {
     PreparedModel out;
-    const auto idx = farthest_point_sample(candidates.points, count, 0, &out.spacing_mm);
+    const auto idx = farthest_point_sample(candidates.points, count, 0, &out.spacing_mm, progress);
     out.cloud.points.reserve(idx.size());
     out.cloud.normals.reserve(idx.size());
     for (auto i : idx) {
@@ -114,7 +85,7 @@ PreparedModel prepare_model_from_mesh(TriangleMesh mesh, const SamplingParams& p
         candidates.points.push_back(p);
         candidates.normals.push_back(mesh.face_normal_unnormalized(f).normalized());
     }
-    PreparedModel out = thin(candidates, static_cast<std::size_t>(params.points));
+    PreparedModel out = thin(candidates, static_cast<std::size_t>(params.points), params.progress);
     out.surface_area_mm2 = area;
     out.faces_flipped = flipped;
     return out;
@@ -127,7 +98,7 @@ PreparedModel prepare_model_from_cloud(const PointCloud& cloud, const SamplingPa
         throw std::invalid_argument(
             "the point cloud has no normals; give a mesh (STL/PLY/OBJ) so outward normals can be "
             "computed from its faces");
-    return thin(cloud, static_cast<std::size_t>(params.points));
+    return thin(cloud, static_cast<std::size_t>(params.points), params.progress);
 }
 
 }  // namespace easyreg

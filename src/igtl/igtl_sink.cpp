@@ -16,6 +16,7 @@
 #include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/net/socket.hpp"
 #include "igtl_messages.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::igtl {
 
@@ -248,7 +249,7 @@ void IgtlSink::on_frame(const session::SessionFrame& f) {
                                     {"reason", reason_name(r.reason)}, {"pose_valid", r.pose_valid},
                                     {"rmse_mm", r.rmse_mm}, {"inlier_fraction", r.inlier_fraction},
                                     {"scene_points", r.scene_points}, {"latency_ms", f.latency_ms}};
-    impl_->broadcast(make(detail::string_message("AnatomyPoseQuality", quality.dump(), at)));
+    impl_->broadcast(make(detail::string_message("AnatomyPoseQuality", dump_json(quality), at)));
     if (r.pose_valid) {
         impl_->broadcast(make(detail::transform_message("AnatomyToCamera", r.T_camera_model, at)));
         if (r.T_world_model) {

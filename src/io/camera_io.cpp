@@ -8,6 +8,7 @@
 
 #include "easyreg/io/byte_io.hpp"
 #include "easyreg/io/file_util.hpp"
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg {
@@ -36,6 +37,9 @@ std::vector<Eigen::Vector3f> parse_npy_rays(const std::vector<std::uint8_t>& b,
         throw InputError(file + ": unsupported .npy version " + std::to_string(major));
     }
     if (header_start + header_len > b.size()) throw InputError(file + ": truncated .npy header");
+    // A plain array's header is about a hundred bytes; std::regex below recurses per character.
+    if (header_len > 16384)
+        throw InputError(file + ": .npy header of " + std::to_string(header_len) + " bytes is implausible for a ray table");
     const std::string header(b.begin() + header_start, b.begin() + header_start + header_len);
     std::smatch m;
     if (!std::regex_search(header, m, std::regex("'descr':\\s*'([<>|=]?)([fi])(\\d)'")))
@@ -52,8 +56,14 @@ std::vector<Eigen::Vector3f> parse_npy_rays(const std::vector<std::uint8_t>& b,
     std::vector<long long> shape;
     const std::string dims = m[1];
     const std::regex number("\\d+");
-    for (std::sregex_iterator it(dims.begin(), dims.end(), number), end; it != end; ++it)
+    // Every dimension is bounded before anything is computed or sized from it.
+    const long long max_n = static_cast<long long>(kMaxCameraSide) * kMaxCameraSide;
+    for (std::sregex_iterator it(dims.begin(), dims.end(), number), end; it != end; ++it) {
+        if (it->str().size() > 9 || std::stoll(it->str()) > max_n)
+            throw InputError(file + ": unit-ray table shape (" + dims + ") is implausibly large (at most " +
+                             std::to_string(kMaxCameraSide) + "x" + std::to_string(kMaxCameraSide) + " pixels)");
         shape.push_back(std::stoll(it->str()));
+    }
     long long n = 0;
     if (shape.size() == 2 && shape[1] == 3) {
         n = shape[0];
@@ -62,6 +72,9 @@ std::vector<Eigen::Vector3f> parse_npy_rays(const std::vector<std::uint8_t>& b,
             throw InputError(file + ": a (N, 3) unit-ray table must be square; N = " + std::to_string(n));
         width = height = static_cast<int>(side);
     } else if (shape.size() == 3 && shape[2] == 3) {
+        if (shape[0] > kMaxCameraSide || shape[1] > kMaxCameraSide)
+            throw InputError(file + ": unit-ray table shape (" + dims + ") is larger than " +
+                             std::to_string(kMaxCameraSide) + " on a side");
         height = static_cast<int>(shape[0]);
         width = static_cast<int>(shape[1]);
         n = static_cast<long long>(width) * height;
@@ -92,12 +105,8 @@ std::vector<Eigen::Vector3f> parse_npy_rays(const std::vector<std::uint8_t>& b,
 
 std::unique_ptr<CameraModel> camera_from_json(const std::filesystem::path& path) {
     const auto bytes = read_file_bytes(path);
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(bytes.begin(), bytes.end());
-    } catch (const nlohmann::json::exception& e) {
-        throw InputError(path.string() + ": not valid JSON: " + e.what());
-    }
+    const nlohmann::json j =
+        parse_json(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string());
     try {
         const std::string model = j.at("model").get<std::string>();
         if (model == "unit_ray_table") {
@@ -108,9 +117,17 @@ std::unique_ptr<CameraModel> camera_from_json(const std::filesystem::path& path)
         if (model != "pinhole")
             throw InputError(path.string() + ": unknown camera model '" + model +
                              "' (expected pinhole or unit_ray_table)");
+        // Sizes are read as numbers and range-checked first: converting 1e300 to int is undefined.
+        auto side = [&](const char* key) {
+            const double v = j.at(key).get<double>();
+            if (!(v >= 1 && v <= kMaxCameraSide) || v != std::floor(v))
+                throw InputError(path.string() + ": " + key + " must be a whole number from 1 to " +
+                                 std::to_string(kMaxCameraSide));
+            return static_cast<int>(v);
+        };
         PinholeIntrinsics k;
-        k.width = j.at("width");
-        k.height = j.at("height");
+        k.width = side("width");
+        k.height = side("height");
         k.fx = j.at("fx");
         k.fy = j.at("fy");
         k.cx = j.at("cx");
@@ -197,7 +214,13 @@ std::unique_ptr<CameraModel> deserialize_camera(const std::uint8_t* data, std::s
             for (double& d : k.k) d = r.get<double>("fisheye coefficient");
             cam = std::make_unique<FisheyeCamera>(k);
         } else if (kind == kKindTable) {
-            std::vector<Eigen::Vector3f> rays(static_cast<std::size_t>(width) * height);
+            // The claimed size is checked against the bytes there before the table is sized.
+            const std::size_t n = static_cast<std::size_t>(width) * height;
+            if (n * 12 > r.remaining())
+                throw InputError(context + ": the camera block claims a " + std::to_string(width) + "x" +
+                                 std::to_string(height) + " unit-ray table (" + std::to_string(n * 12) +
+                                 " bytes) but holds " + std::to_string(r.remaining()));
+            std::vector<Eigen::Vector3f> rays(n);
             r.get_bytes(rays.data(), rays.size() * 12, "unit-ray table");
             cam = std::make_unique<UnitRayTableCamera>(width, height, std::move(rays));
         } else {
@@ -230,7 +253,7 @@ void save_camera_json(const std::filesystem::path& path, const PinholeCamera& ca
     nlohmann::json j = {{"model", "pinhole"}, {"width", k.width}, {"height", k.height},
                         {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
                         {"distortion", k.distortion}};
-    write_file_atomically(path, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+    write_file_atomically(path, [&](std::ostream& out) { out << dump_json(j, 2) << "\n"; });
 }
 
 std::unique_ptr<CameraModel> load_camera(const std::filesystem::path& path) {

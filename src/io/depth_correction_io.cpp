@@ -8,6 +8,7 @@
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/file_util.hpp"
 #include "easyreg/io/json_codec.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg {
 namespace {
@@ -52,14 +53,15 @@ void save_depth_correction(const std::filesystem::path& path, const DepthCorrect
         {"T_corrected_measured", pose_to_json(fit.correction.T_corrected_measured)}, {"region", region_to_json(fit.correction.region)},
         {"tool_points", fit.tool_points}, {"paired", fit.paired},
         {"before", stats(fit.before)}, {"after", stats(fit.after)}, {"reduction", fit.reduction}};
-    write_file_atomically(path, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    write_file_atomically(path, [&](std::ostream& os) { os << dump_json(j, 2) << "\n"; });
 }
 
 DepthCorrection load_depth_correction(const std::filesystem::path& path) {
     std::ifstream in(path);
     if (!in) throw InputError(path.string() + ": cannot open depth correction");
+    const auto bytes = read_file_bytes(path);
+    const auto j = parse_json(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path.string());
     try {
-        const auto j = nlohmann::json::parse(in);
         if (j.value("format", "") != "easyreg-depth-correction")
             throw std::runtime_error("not an easyreg depth correction (\"format\" missing)");
         if (j.value("version", 1) != 1)

@@ -15,6 +15,7 @@
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/hl2ss_files.hpp"
 #include "easyreg/io/json_codec.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace {
 
@@ -34,7 +35,7 @@ void hl2ss_recording(const std::uint8_t* data, std::size_t size) {
 }
 
 void json_values(const std::uint8_t* data, std::size_t size) {
-    const auto j = nlohmann::json::parse(data, data + size, nullptr, false);
+    const auto j = easyreg::parse_json_or_discarded(std::string_view(reinterpret_cast<const char*>(data), size));
     if (j.is_discarded()) return;
     try {
         (void)easyreg::region_from_json(j, "region");

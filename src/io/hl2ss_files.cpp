@@ -130,6 +130,11 @@ RecordingReader::RecordingReader(const std::filesystem::path& path) : path_(path
         throw InputError(name + ": an RM Depth Long Throw recording (port 3805); EasyREG reads the AHAT stream (port 3804)");
     if (port != kAhatPort) throw InputError(name + ": a recording of hl2ss port " + std::to_string(port) + ", not AHAT (3804)");
     if (user_len > (1u << 20)) throw InputError(name + ": user data of " + std::to_string(user_len) + " bytes is implausible");
+    std::error_code ec;
+    const auto file_size = std::filesystem::file_size(path, ec);
+    if (!ec && 14ull + user_len > file_size)  // checked before the buffer is sized from it
+        throw InputError(name + ": user data claims " + std::to_string(user_len) + " bytes but the file has " +
+                         std::to_string(file_size));
     user_.resize(user_len);
     in_.read(user_.data(), user_len);
     std::array<std::uint8_t, 10> cfg{};

@@ -10,8 +10,7 @@ SurfaceData read_surface(const std::filesystem::path& path) {
     const std::string name = path.string();
     SurfaceData s;
     if (ext == ".pcd") {
-        (void)read_file_bytes(path);  // same "no such file" message as the other formats
-        s = detail::read_pcd(name);
+        s = detail::read_pcd(read_file_bytes(path), name);  // same "no such file" message as the other formats
     } else {
         const auto bytes = read_file_bytes(path);
         if (bytes.empty()) throw InputError(name + ": file is empty");
@@ -23,6 +22,14 @@ SurfaceData read_surface(const std::filesystem::path& path) {
                              "' (supported: .stl .ply .obj .pcd)");
     }
     if (s.cloud.empty()) throw InputError(name + ": has no vertices");
+    // A NaN or infinite point or normal poisons every distance computed from it (sampling,
+    // registration): refused here for every format, meshes and clouds alike.
+    for (std::size_t i = 0; i < s.cloud.points.size(); ++i)
+        if (!s.cloud.points[i].allFinite())
+            throw InputError(name + ": vertex " + std::to_string(i) + " is not finite");
+    for (std::size_t i = 0; i < s.cloud.normals.size(); ++i)
+        if (!s.cloud.normals[i].allFinite())
+            throw InputError(name + ": the normal of vertex " + std::to_string(i) + " is not finite");
     if (s.is_mesh()) {
         try {
             validate_mesh(s.mesh);

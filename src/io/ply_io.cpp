@@ -95,6 +95,15 @@ private:
     std::istringstream text_;
 };
 
+/// The fewest body bytes one row of `e` can take: binary values have their size (a list at
+/// least its count), ASCII values at least one character each.
+std::size_t min_row_bytes(const Element& e, Format format) {
+    std::size_t n = 0;
+    for (const auto& p : e.props)
+        n += format == Format::ascii ? 1 : scalar_size(p.is_list ? p.count_type : p.type);
+    return n;
+}
+
 int index_of(const Element& e, const std::string& name) {
     for (std::size_t i = 0; i < e.props.size(); ++i)
         if (e.props[i].name == name) return static_cast<int>(i);
@@ -158,6 +167,17 @@ SurfaceData parse_ply(const std::vector<std::uint8_t>& bytes, const std::string&
     }
     if (!have_format) throw InputError(file + ": PLY header has no format line");
 
+    // Claimed counts are checked against the bytes there before anything is sized from them:
+    // a 200-byte header claiming 10^12 vertices is damage, not a reason to allocate 24 TB.
+    const std::size_t body_bytes = bytes.size() - body;
+    for (const auto& e : elements) {
+        const std::size_t row = min_row_bytes(e, format);
+        if (row > 0 && e.count > body_bytes / row)
+            throw InputError(file + ": the header claims " + std::to_string(e.count) + " " + e.name +
+                             " rows (at least " + std::to_string(row) + " bytes each) but the data is " +
+                             std::to_string(body_bytes) + " bytes: truncated or damaged");
+    }
+
     SurfaceData out;
     BodyReader reader(bytes, body, format, file);
     for (const auto& e : elements) {
@@ -169,6 +189,7 @@ SurfaceData parse_ply(const std::vector<std::uint8_t>& bytes, const std::string&
         if (ifc < 0) ifc = index_of(e, "vertex_index");
         if (is_vertex && (ix < 0 || iy < 0 || iz < 0))
             throw InputError(file + ": vertex element lacks x, y or z");
+        if (e.props.empty()) continue;  // rows without properties hold no data: nothing to loop over
         const bool normals = is_vertex && inx >= 0 && iny >= 0 && inz >= 0;
         if (is_vertex) {
             out.cloud.points.reserve(e.count);
@@ -190,6 +211,9 @@ SurfaceData parse_ply(const std::vector<std::uint8_t>& bytes, const std::string&
                 if (keep) poly.resize(static_cast<std::size_t>(n));
                 for (int k = 0; k < static_cast<int>(n); ++k) {
                     const double v = reader.read(prop.type, what);
+                    // Range-checked before the cast (a float index of 1e30 or NaN is undefined as int).
+                    if (keep && !(v >= -2147483648.0 && v <= 2147483647.0))
+                        throw InputError(file + ": vertex index " + std::to_string(v) + " out of range in " + what);
                     if (keep) poly[k] = static_cast<int>(v);
                 }
                 if (keep)

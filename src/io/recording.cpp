@@ -6,6 +6,7 @@
 
 #include "easyreg/io/byte_io.hpp"
 #include "easyreg/io/camera_io.hpp"
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/io/mesh_io.hpp"
 
 namespace easyreg {
@@ -133,8 +134,13 @@ RecordingReader::RecordingReader(const std::filesystem::path& path) : path_(path
     camera_ = deserialize_camera(header.data() + 12, header_len, name + " (camera block)", &cam_len);
     detail::ByteReader meta(header.data() + 12 + cam_len, header_len - cam_len, name + " (metadata)");
     const auto meta_len = meta.get<std::uint32_t>("metadata length");
+    if (meta_len > meta.remaining())  // before sizing anything from it
+        throw InputError(name + ": the metadata claims " + std::to_string(meta_len) + " bytes but the header holds " +
+                         std::to_string(meta.remaining()));
     metadata_.resize(meta_len);
     meta.get_bytes(metadata_.data(), meta_len, "metadata");
+    // Every reader (inspect, replay, a served replay) copies or prints the metadata as JSON.
+    check_json_depth(metadata_, name + " (metadata)");
     offset_ = header.size();
 }
 
@@ -203,6 +209,10 @@ std::optional<RecordedFrame> RecordingReader::next() {
                     if (flags & kHasRigPose) f.T_world_rig = get_pose(r, "T_world_rig");
                     if (flags & kHasTruth) out.T_camera_model_truth = get_pose(r, "T_camera_model");
                     out.server_dropped = (flags & kServerDropped) != 0;
+                    // The claimed size must fit the record before the images are sized from it.
+                    if (f.pixel_count() * 4 != r.remaining())
+                        throw InputError("record claims " + std::to_string(f.width) + "x" + std::to_string(f.height) +
+                                         " pixels for " + std::to_string(r.remaining()) + " image bytes");
                     f.depth_mm.resize(f.pixel_count());
                     f.active_brightness.resize(f.pixel_count());
                     r.get_bytes(f.depth_mm.data(), f.pixel_count() * 2, "depth image");

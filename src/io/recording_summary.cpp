@@ -6,6 +6,7 @@
 
 #include "easyreg/core/ticks.hpp"
 #include "easyreg/io/hl2ss_files.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg {
 namespace {
@@ -75,9 +76,8 @@ RecordingSummary summarize_hl2ss_recording(const std::filesystem::path& path, co
     hl2ss::RecordingReader reader(path);
     RecordingSummary s;
     const auto& c = reader.config();
-    s.metadata_json = nlohmann::json{{"hl2ss", {{"user_data", reader.user_data()}, {"mode", c.mode}, {"divisor", c.divisor},
-                                                {"profile_z", c.profile_z}, {"profile_ab", c.profile_ab}}}}
-                          .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    s.metadata_json = dump_json(nlohmann::json{{"hl2ss", {{"user_data", reader.user_data()}, {"mode", c.mode}, {"divisor", c.divisor},
+                                                          {"profile_z", c.profile_z}, {"profile_ab", c.profile_ab}}}});
     accumulate(s, *cal.camera, [&]() -> std::optional<std::pair<Frame, bool>> {
         auto p = reader.next();
         if (!p) return std::nullopt;

@@ -25,6 +25,14 @@ private:
     std::map<std::array<float, 3>, int> map_;
 };
 
+/// A corner that is NaN or infinite cannot be merged (NaN equals nothing, not even itself, and
+/// breaks the map's ordering), so the file is refused as read_surface refuses such a vertex.
+void check_finite(const Eigen::Vector3f& p, std::size_t triangle, const std::string& file) {
+    if (!p.allFinite())
+        throw InputError(file + ": triangle " + std::to_string(triangle) + " has a corner that is not finite (" +
+                         std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) + ")");
+}
+
 SurfaceData finish(TriangleMesh mesh) {
     SurfaceData out;
     out.cloud.points = mesh.vertices;
@@ -49,6 +57,7 @@ SurfaceData parse_stl(const std::vector<std::uint8_t>& bytes, const std::string&
             for (int k = 0; k < 3; ++k) {
                 Eigen::Vector3f p;
                 std::memcpy(p.data(), rec + 12 + 12 * k, 12);
+                check_finite(p, f, file);
                 tri[k] = merge.index(p);
             }
             mesh.faces.push_back(tri);
@@ -72,6 +81,7 @@ SurfaceData parse_stl(const std::vector<std::uint8_t>& bytes, const std::string&
             Eigen::Vector3f p;
             if (!(in >> p.x() >> p.y() >> p.z()))
                 throw InputError(file + ": malformed vertex in ASCII STL facet " + std::to_string(line_facets));
+            check_finite(p, line_facets, file);
             corners.push_back(merge.index(p));
         } else if (tok == "endfacet") {
             if (corners.size() != 3)

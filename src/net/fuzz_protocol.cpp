@@ -1,9 +1,23 @@
 // libFuzzer target: any bytes into the stream decoder must either give messages or throw
-// ProtocolError — never crash, hang or allocate beyond the per-type caps.
+// ProtocolError — never crash, hang or allocate beyond the per-type caps. A HELLO's camera
+// block is built too (the server builds it after the token check): bad_camera or a camera.
 #include <cstddef>
 #include <cstdint>
 
 #include "easyreg/net/protocol.hpp"
+
+namespace {
+
+void use(const easyreg::net::Message& m) {
+    if (const auto* h = std::get_if<easyreg::net::Hello>(&m); h && !h->camera_block.empty()) {
+        try {
+            (void)easyreg::net::build_hello_camera(h->camera_block);
+        } catch (const easyreg::net::ProtocolError&) {
+        }
+    }
+}
+
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     easyreg::net::StreamDecoder decoder;
@@ -11,11 +25,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::size_t half = size / 2;
     try {
         decoder.feed(data, half);
-        while (decoder.next()) {
-        }
+        while (auto m = decoder.next()) use(*m);
         decoder.feed(data + half, size - half);
-        while (decoder.next()) {
-        }
+        while (auto m = decoder.next()) use(*m);
     } catch (const easyreg::net::ProtocolError&) {
     }
     return 0;

@@ -16,6 +16,7 @@ PoseMessage pose_message(const session::SessionFrame& f) {
     // (the first frame with a rig pose after frames without one).
     if (r.pose_valid && r.velocity && r.velocity->in_world == r.T_world_model.has_value()) m.flags |= pose_flags::kVelocityValid;
     if (r.registered) m.flags |= pose_flags::kRegistered;
+    if (r.correction_refused) m.flags |= pose_flags::kCorrectionRefused;
     m.T_camera_model = r.T_camera_model;
     if (r.T_world_model) m.T_world_model = *r.T_world_model;
     m.rmse_mm = static_cast<float>(r.rmse_mm);

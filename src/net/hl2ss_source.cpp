@@ -1,5 +1,7 @@
 #include "easyreg/net/hl2ss_source.hpp"
 
+#include "easyreg/core/camera_check.hpp"
+
 #include <poll.h>
 #include <sys/socket.h>
 
@@ -85,6 +87,10 @@ void Hl2ssSource::start() {
         calibration_ = hl2ss::save_and_load_calibration(reply, dir);
         log_(0, "hl2ss calibration fetched from " + where(params_) + ", cached in " + dir.string());
     }
+    // A calibration that maps no usable ray (NaN, degenerate) would never register and name
+    // nothing: refused here, as a HELLO camera is (bad_camera).
+    if (auto problem = camera_usability_problem(*calibration_.camera))
+        throw InputError(dir.string() + ": the hl2ss calibration's camera is unusable: " + *problem);
     thread_ = std::thread([this] { stream_loop(); });
 }
 

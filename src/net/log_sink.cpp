@@ -13,8 +13,8 @@ void LogSink::on_status(const session::StatusEvent& status, std::uint64_t connec
     }
     // status_to_json escapes control characters, so a message cannot start a new log line.
     const std::string text = session::status_to_json(status);
-    if (std::holds_alternative<session::SessionError>(status) || std::holds_alternative<session::SessionWarning>(status))
-        spdlog::warn("session {}: {}", connection, text);
+    if (std::holds_alternative<session::SessionError>(status)) spdlog::error("session {}: {}", connection, text);
+    else if (std::holds_alternative<session::SessionWarning>(status)) spdlog::warn("session {}: {}", connection, text);
     else spdlog::info("session {}: {}", connection, text);
 }
 

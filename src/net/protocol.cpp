@@ -5,6 +5,7 @@
 
 #include "easyreg/io/byte_io.hpp"
 #include "easyreg/io/camera_io.hpp"
+#include "easyreg/core/camera_check.hpp"
 
 namespace easyreg::net {
 namespace {
@@ -77,10 +78,11 @@ void write(ByteWriter& w, const Hello& m) {
     put_string(w, m.token);
     put_string(w, m.device);
     put_string(w, m.app);
-    w.put(static_cast<std::uint8_t>((m.camera ? kHelloHasCamera : 0) | (m.T_rig_camera ? kHelloHasRigCamera : 0) |
+    const bool has_camera = m.camera || !m.camera_block.empty();
+    w.put(static_cast<std::uint8_t>((has_camera ? kHelloHasCamera : 0) | (m.T_rig_camera ? kHelloHasRigCamera : 0) |
                                     (m.viewer ? kHelloViewer : 0)));
-    if (m.camera) {
-        const auto block = serialize_camera(*m.camera);
+    if (m.camera || !m.camera_block.empty()) {
+        const auto block = m.camera ? serialize_camera(*m.camera) : m.camera_block;
         w.put(static_cast<std::uint32_t>(block.size()));
         w.put_bytes(block.data(), block.size());
     }
@@ -195,13 +197,7 @@ Hello read_hello(ByteReader& r) {
         if (block[0] == 1 && n != 5 + 12ull * w * h)
             malformed("HELLO unit-ray table of " + std::to_string(w) + "x" + std::to_string(h) + " needs " +
                       std::to_string(5 + 12ull * w * h) + " bytes, the block has " + std::to_string(n));
-        try {
-            std::size_t used = 0;
-            m.camera = deserialize_camera(block.data(), block.size(), "HELLO camera block", &used);
-            if (used != n) malformed("HELLO camera block has " + std::to_string(n - used) + " trailing bytes");
-        } catch (const InputError& e) {
-            malformed(e.what());
-        }
+        m.camera_block = std::move(block);  // built after the token is checked (build_hello_camera)
     }
     if (flags & kHelloHasRigCamera) m.T_rig_camera = get_pose(r, "HELLO T_rig_camera");
     return m;
@@ -409,8 +405,26 @@ const char* error_code_name(ErrorCode code) {
         case ErrorCode::bad_frame: return "bad_frame";
         case ErrorCode::internal: return "internal";
         case ErrorCode::shutting_down: return "shutting_down";
+        case ErrorCode::bad_camera: return "bad_camera";
+        case ErrorCode::superseded: return "superseded";
     }
     return "unknown";
+}
+
+std::shared_ptr<const CameraModel> build_hello_camera(const std::vector<std::uint8_t>& block) {
+    std::shared_ptr<const CameraModel> camera;
+    try {
+        std::size_t used = 0;
+        camera = deserialize_camera(block.data(), block.size(), "HELLO camera block", &used);
+        if (used != block.size())
+            throw ProtocolError(ErrorCode::bad_camera, "HELLO camera block has " + std::to_string(block.size() - used) + " trailing bytes");
+    } catch (const InputError& e) {
+        throw ProtocolError(ErrorCode::bad_camera, e.what());
+    } catch (const std::invalid_argument& e) {
+        throw ProtocolError(ErrorCode::bad_camera, std::string("HELLO camera block: ") + e.what());
+    }
+    if (auto problem = camera_usability_problem(*camera)) throw ProtocolError(ErrorCode::bad_camera, "HELLO camera: " + *problem);
+    return camera;
 }
 
 MessageType type_of(const Message& message) {

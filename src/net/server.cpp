@@ -11,15 +11,21 @@
 #include <cstring>
 #include <condition_variable>
 #include <deque>
+#include <future>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "easyreg/core/ticks.hpp"
 
+#include <sys/ioctl.h>
+
 #include "easyreg/net/headset_sink.hpp"
+#include "easyreg/net/log_text.hpp"
+#include "easyreg/net/rate_limit.hpp"
 #include "easyreg/net/viewer_sink.hpp"
 #include "easyreg/net/socket.hpp"
+#include "easyreg/net/token.hpp"
 
 namespace easyreg::net {
 namespace {
@@ -48,7 +54,34 @@ struct Session {
     int frame_width = 0, frame_height = 0;  // the camera this session's frames must match
     Clock::time_point connected = Clock::now(), last_rx = Clock::now();
     Clock::time_point message_started = Clock::now();  // first byte of the message in progress
+    std::uint64_t bytes_received = 0;
+    std::string device;  // HELLO's device name: the same device may take over its stale session
+
+    // An authenticated HELLO whose camera is being built off the network thread: the
+    // connection is not read until it is done, so what follows HELLO waits in the socket.
+    std::optional<Hello> hello_waiting;
+    std::future<std::shared_ptr<const CameraModel>> camera_built;
+    std::thread camera_builder;
+    [[nodiscard]] bool building_camera() const { return hello_waiting.has_value(); }
+
+    // A headset may steer the session a few times a second, not flood it: TOOL_POINTS pass at
+    // most every kToolPointsInterval (a newer set replaces one held back; the core fits only
+    // the newest anyway), ROI and COMMAND within a per-session budget.
+    std::optional<ToolPointsMessage> held_tool_points;
+    Clock::time_point last_tool_points{};
+    TokenBucket steering{40, 20};
+
+    ~Session() {
+        if (camera_builder.joinable()) camera_builder.join();
+    }
 };
+
+constexpr auto kToolPointsInterval = std::chrono::milliseconds(200);
+/// A session silent this long is stale: the same device's new HELLO takes it over (a live
+/// headset sends 45 frames a second; one that lost its link sends nothing).
+constexpr double kStaleSessionS = 0.5;
+/// Cameras built at once (each up to ~1 s of one core for a 1024 x 1024 lens model).
+constexpr std::size_t kMaxCameraBuilds = 2;
 
 bool send_message(Session& s, const Message& m, std::chrono::milliseconds timeout) {
     std::lock_guard lock(s.send_mutex);
@@ -140,12 +173,34 @@ struct Server::Impl : session::FrameSource {
         Clock::time_point until;
     };
     std::vector<Lingering> lingering;
-    static constexpr std::size_t kMaxPending = 4;
 
+    // What an unauthenticated peer can cost: a wrong token per second per address after a
+    // burst of five, log lines about strangers five a second.
+    PerHostLimiter wrong_tokens{5, 1};
+    LogThrottle stranger_log;
+    TokenBucket refusal_notice{1, 1};
+    std::size_t camera_builds = 0;
+
+    /// Logs about the session itself always; about other connections (pending, refused,
+    /// viewers) through the throttle, so a flood of strangers cannot flood the log.
+    template <typename... Args>
+    void log_about(const Session& s, spdlog::level::level_enum level, spdlog::format_string_t<Args...> fmt, Args&&... args) {
+        const bool is_session = s.hello_done && !s.viewer;
+        std::uint64_t suppressed = 0;
+        if (!is_session && !stranger_log.admit(Clock::now(), suppressed)) return;
+        spdlog::log(level, fmt, std::forward<Args>(args)...);
+        if (suppressed > 0) spdlog::log(level, "({} similar lines about other connections suppressed)", suppressed);
+    }
+
+    /// Lingering costs a poll slot for up to a second: a peer that sent nothing has nothing
+    /// unread that a close could turn into a reset, so it is closed at once, and a flood of
+    /// closes never grows the poll set beyond kMaxLingering.
+    static constexpr std::size_t kMaxLingering = 64;
     void linger_close(Session& s) {
         std::lock_guard lock(s.send_mutex);
         s.open = false;
         if (!s.fd.valid()) return;
+        if (s.bytes_received == 0 || lingering.size() >= kMaxLingering) return s.fd.reset();
         ::shutdown(s.fd.get(), SHUT_WR);
         lingering.push_back({std::move(s.fd), Clock::now() + std::chrono::seconds(1)});
     }
@@ -163,19 +218,21 @@ struct Server::Impl : session::FrameSource {
         }
         pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
         linger_close(*s);
+        if (was_session && s->held_tool_points) enqueue(SourceEvent{std::move(*s->held_tool_points), s->id});
         if (was_session) enqueue(SourceEvent{session::SessionEnd{}, s->id});
         if (was_session) spdlog::info("session {} ({}) closed: {}", s->id, s->peer, why);
-        else spdlog::info("{} {} ({}) closed: {}", s->viewer ? "viewer" : "connection", s->id, s->peer, why);
+        else log_about(*s, spdlog::level::info, "{} {} ({}) closed: {}", s->viewer ? "viewer" : "connection", s->id, s->peer, why);
     }
 
     void fail(const std::shared_ptr<Session>& s, ErrorCode code, const std::string& text) {
-        spdlog::warn("connection {} ({}): ERROR {} - {}", s->id, s->peer, error_code_name(code), text);
+        log_about(*s, spdlog::level::warn, "connection {} ({}): ERROR {} - {}", s->id, s->peer, error_code_name(code), text);
         send_message(*s, ErrorMessage{code, text}, std::chrono::milliseconds(200));
         {
             std::lock_guard lock(stats_mutex);
             if (code == ErrorCode::timeout) ++stats.timeouts;
             else if (code == ErrorCode::auth_failed) ++stats.rejected_auth;
             else if (code == ErrorCode::busy) ++stats.rejected_busy;
+            else if (code == ErrorCode::superseded) ++stats.superseded;
             else ++stats.protocol_errors;
         }
         close_connection(s, std::string("ERROR ") + error_code_name(code));
@@ -205,21 +262,88 @@ struct Server::Impl : session::FrameSource {
         queue_cv.notify_one();
     }
 
-    /// A pending connection's HELLO: authenticate, then take the session slot if it is free.
-    void handle_hello(const std::shared_ptr<Session>& s, Hello&& h) {
-        if (!config.token.empty() && !detail::constant_time_equal(h.token, config.token))
+    /// Before anything else about a HELLO is looked at: an address that keeps guessing gets
+    /// one guess a second, and its extra tries are refused without a comparison.
+    void authenticate(const Session& s, const Hello& h) {
+        if (config.token.empty()) return;
+        const auto host = detail::peer_host(s.peer);
+        const auto now = Clock::now();
+        if (!wrong_tokens.allowed(host, now))
+            throw ProtocolError(ErrorCode::auth_failed, "too many wrong tokens from " + host + ": wait " +
+                                                            std::to_string(wrong_tokens.wait_s(host, now)).substr(0, 4) + " s");
+        if (!detail::constant_time_equal(h.token, config.token)) {
+            wrong_tokens.charge(host, now);
             throw ProtocolError(ErrorCode::auth_failed, "wrong or missing token");
+        }
+    }
+
+    /// The session a HELLO from `h.device` may take over (null when the slot is free); throws
+    /// busy when the slot is held by a live session or another device.
+    std::shared_ptr<Session> session_to_supersede(const Hello& h) {
+        auto current = current_session();
+        if (!current) return nullptr;
+        const double silent_s = seconds_since(current->last_rx);
+        if (!h.device.empty() && h.device == current->device && silent_s >= kStaleSessionS) return current;
+        throw ProtocolError(ErrorCode::busy, "another headset session is active (last message " +
+                                                 std::to_string(static_cast<int>(silent_s * 1000)) + " ms ago)");
+    }
+
+    /// A pending connection's HELLO: authenticate, then take the session slot if it is free
+    /// (building the headset's camera first, on another thread, when HELLO carried one).
+    void handle_hello(const std::shared_ptr<Session>& s, Hello&& h) {
+        authenticate(*s, h);
         if (h.viewer) return accept_viewer(s, h);
         if (!config.accept_headsets)
             throw ProtocolError(ErrorCode::unexpected_message, "this server takes its frames from " + config.frame_source +
                                                                    ": connect as a viewer (HELLO flags bit 2)");
-        if (!h.camera && !config.server_has_camera)
+        if (h.camera_block.empty() && !config.server_has_camera)
             throw ProtocolError(ErrorCode::no_camera, "the server has no camera model (serve --camera) and HELLO carried none");
-        if (current_session()) throw ProtocolError(ErrorCode::busy, "another headset session is active");
+        (void)session_to_supersede(h);  // refuse a busy slot before any per-pixel work
+        if (h.camera_block.empty()) return start_session(s, std::move(h), nullptr);
+        if (camera_builds >= kMaxCameraBuilds)
+            throw ProtocolError(ErrorCode::busy, "the server is preparing other headsets' cameras: try again");
+        ++camera_builds;
+        std::promise<std::shared_ptr<const CameraModel>> built;
+        s->camera_built = built.get_future();
+        const int wake_fd = wake_pipe[1];
+        s->camera_builder = std::thread([block = std::move(h.camera_block), built = std::move(built), wake_fd]() mutable {
+            try {
+                built.set_value(build_hello_camera(block));
+            } catch (...) {
+                built.set_exception(std::current_exception());
+            }
+            const char c = 1;
+            [[maybe_unused]] auto n = ::write(wake_fd, &c, 1);
+        });
+        h.camera_block.clear();
+        s->hello_waiting = std::move(h);
+    }
+
+    /// Pending connections whose camera is built: refused (bad_camera) or given the session.
+    void finish_camera_builds() {
+        for (const auto& s : std::vector<std::shared_ptr<Session>>(pending)) {
+            if (!s->building_camera() || s->camera_built.wait_for(std::chrono::seconds(0)) != std::future_status::ready) continue;
+            s->camera_builder.join();
+            --camera_builds;
+            Hello h = std::move(*s->hello_waiting);
+            s->hello_waiting.reset();
+            try {
+                start_session(s, std::move(h), s->camera_built.get());
+            } catch (const ProtocolError& e) {
+                fail(s, e.code(), e.what());
+            }
+        }
+    }
+
+    void start_session(const std::shared_ptr<Session>& s, Hello&& h, std::shared_ptr<const CameraModel> camera) {
+        if (auto stale = session_to_supersede(h))
+            fail(stale, ErrorCode::superseded, "a new session from the same device took over this one (silent for " +
+                                                   std::to_string(static_cast<int>(seconds_since(stale->last_rx) * 1000)) + " ms)");
         s->hello_done = true;
+        s->device = h.device;
         s->last_rx = Clock::now();
-        s->frame_width = h.camera ? h.camera->width() : config.camera_width;
-        s->frame_height = h.camera ? h.camera->height() : config.camera_height;
+        s->frame_width = camera ? camera->width() : config.camera_width;
+        s->frame_height = camera ? camera->height() : config.camera_height;
         pending.erase(std::remove(pending.begin(), pending.end(), s), pending.end());
         {
             std::lock_guard lock(session_mutex);
@@ -229,10 +353,10 @@ struct Server::Impl : session::FrameSource {
             std::lock_guard lock(stats_mutex);
             ++stats.sessions;
         }
-        spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, h.device, h.app,
-                     h.camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
-        SessionStart start{h.camera, h.T_rig_camera, h.camera ? "headset" : config.camera_is_bundled ? "bundled" : "server", ""};
-        if (!h.camera && config.camera_is_bundled) {
+        spdlog::info("session {} ({}): HELLO from '{}' / '{}'{}{}", s->id, s->peer, log_safe(h.device), log_safe(h.app),
+                     camera ? ", with its camera table" : "", h.T_rig_camera ? ", with T_rig_camera" : "");
+        SessionStart start{camera, h.T_rig_camera, camera ? "headset" : config.camera_is_bundled ? "bundled" : "server", ""};
+        if (!camera && config.camera_is_bundled) {
             // Every HoloLens 2 has its own unit-ray table: another device's bends every ray a
             // little, which no quality gate notices (the surface is still smooth, only wrong).
             start.camera_warning = "HELLO carried no camera table, so the server un-projects this headset's depth with the "
@@ -257,7 +381,7 @@ struct Server::Impl : session::FrameSource {
             std::lock_guard lock(stats_mutex);
             ++stats.viewers;
         }
-        spdlog::info("viewer {} ({}): HELLO from '{}' / '{}'", s->id, s->peer, h.device, h.app);
+        spdlog::info("viewer {} ({}): HELLO from '{}' / '{}'", s->id, s->peer, log_safe(h.device), log_safe(h.app));
         // WELCOME before it joins the viewers: the viewer sink must not send it a POSE first.
         send_message(*s, Welcome{config.server_name, config.model_name, config.model_points, true}, viewer_send_timeout());
         std::lock_guard lock(session_mutex);
@@ -278,6 +402,7 @@ struct Server::Impl : session::FrameSource {
 
     /// A viewer's message: it may steer the session (region, commands) but sends no frames.
     void handle_viewer(Session& s, Message&& m, MessageType type) {
+        if ((type == MessageType::roi || type == MessageType::command) && !steering_allowed(s, type)) return;
         switch (type) {
             case MessageType::roi: return submit_viewer_event(std::get<RoiMessage>(std::move(m)));
             case MessageType::command: return submit_viewer_event(std::get<CommandMessage>(m));
@@ -315,9 +440,13 @@ struct Server::Impl : session::FrameSource {
                 q.connection = s.id;
                 return enqueue(std::move(q));
             }
-            case MessageType::roi: return enqueue(SourceEvent{std::get<RoiMessage>(std::move(m)), s.id});
-            case MessageType::tool_points: return enqueue(SourceEvent{std::get<ToolPointsMessage>(std::move(m)), s.id});
-            case MessageType::command: return enqueue(SourceEvent{std::get<CommandMessage>(m), s.id});
+            case MessageType::roi:
+                if (steering_allowed(s, type)) enqueue(SourceEvent{std::get<RoiMessage>(std::move(m)), s.id});
+                return;
+            case MessageType::tool_points: return submit_tool_points(s, std::get<ToolPointsMessage>(std::move(m)));
+            case MessageType::command:
+                if (steering_allowed(s, type)) enqueue(SourceEvent{std::get<CommandMessage>(m), s.id});
+                return;
             case MessageType::ping:
                 send_message(s, Pong{std::get<Ping>(m).client_ticks, steady_ticks()}, send_timeout());
                 return;
@@ -325,6 +454,84 @@ struct Server::Impl : session::FrameSource {
                 throw ProtocolError(ErrorCode::unexpected_message,
                                     std::string(message_type_name(type)) + " is a server-to-headset message");
         }
+    }
+
+    /// ROI and COMMAND within the session's budget (20 a second after a burst of 40); beyond
+    /// it they are dropped, counted and logged (throttled): no headset needs more, and each
+    /// one reaches every sink and the events file.
+    bool steering_allowed(Session& s, MessageType type) {
+        if (s.steering.take(Clock::now())) return true;
+        {
+            std::lock_guard lock(stats_mutex);
+            ++stats.steering_dropped;
+        }
+        std::uint64_t suppressed = 0;
+        if (stranger_log.admit(Clock::now(), suppressed))
+            spdlog::warn("connection {} ({}): {} dropped: more than 20 ROI/COMMAND a second{}", s.id, s.peer,
+                         message_type_name(type),
+                         suppressed ? " (" + std::to_string(suppressed) + " similar lines suppressed)" : std::string());
+        return false;
+    }
+
+    void submit_tool_points(Session& s, ToolPointsMessage&& m) {
+        if (Clock::now() - s.last_tool_points >= kToolPointsInterval) {
+            s.last_tool_points = Clock::now();
+            return enqueue(SourceEvent{std::move(m), s.id});
+        }
+        if (s.held_tool_points) {
+            std::lock_guard lock(stats_mutex);
+            ++stats.tool_points_superseded;
+        }
+        s.held_tool_points = std::move(m);  // sent on when its interval is up (flush_tool_points)
+    }
+
+    void flush_tool_points(Session& s) {
+        if (s.held_tool_points && Clock::now() - s.last_tool_points >= kToolPointsInterval) {
+            s.last_tool_points = Clock::now();
+            enqueue(SourceEvent{std::move(*s.held_tool_points), s.id});
+            s.held_tool_points.reset();
+        }
+    }
+
+    /// Makes room for one more connection waiting to say HELLO: the oldest one that has sent
+    /// nothing (and has nothing waiting to be read) goes first, else the oldest. A headset
+    /// sends HELLO as soon as it connects, so peers that connect and say nothing cannot keep
+    /// it out by filling the slots.
+    void evict_one_pending() {
+        std::shared_ptr<Session> victim;
+        for (const auto& p : pending) {
+            if (p->building_camera()) continue;
+            int waiting = 0;
+            ::ioctl(p->fd.get(), FIONREAD, &waiting);
+            const bool silent = p->bytes_received == 0 && waiting == 0;
+            if (!victim) victim = p;
+            if (silent) {
+                victim = p;
+                break;  // pending is in arrival order: the first silent one is the oldest
+            }
+        }
+        if (victim) fail(victim, ErrorCode::busy, "too many connections waiting to say HELLO: the oldest silent one is closed");
+    }
+
+    /// An address that has used its wrong-token budget is closed at accept, unread: a guessing
+    /// flood then costs the server an accept and a close per try, not a HELLO each. One such
+    /// connection a second is told why.
+    bool refuse_guessing_address(Session& s) {
+        if (config.token.empty()) return false;
+        const auto host = detail::peer_host(s.peer);
+        const auto now = Clock::now();
+        if (wrong_tokens.allowed(host, now)) return false;
+        {
+            std::lock_guard lock(stats_mutex);
+            ++stats.rejected_auth;
+        }
+        if (refusal_notice.take(now)) {
+            const auto bytes = encode(ErrorMessage{ErrorCode::auth_failed, "too many wrong tokens from " + host + ": wait " +
+                                                                              std::to_string(wrong_tokens.wait_s(host, now)).substr(0, 4) + " s"}, 0);
+            [[maybe_unused]] auto n = ::send(s.fd.get(), bytes.data(), bytes.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+            log_about(s, spdlog::level::warn, "connection {} ({}): closed unread: too many wrong tokens from its address", s.id, s.peer);
+        }
+        return true;
     }
 
     void accept_connections() {
@@ -342,11 +549,13 @@ struct Server::Impl : session::FrameSource {
                 std::lock_guard lock(stats_mutex);
                 ++stats.connections;
             }
-            if (pending.size() >= kMaxPending) {
+            if (refuse_guessing_address(*s)) continue;
+            if (pending.size() >= config.max_pending) evict_one_pending();
+            if (pending.size() >= config.max_pending) {  // every slot is building a camera
                 fail(s, ErrorCode::busy, "too many connections waiting to say HELLO");
                 continue;
             }
-            spdlog::info("connection {} from {}", s->id, s->peer);
+            log_about(*s, spdlog::level::info, "connection {} from {}", s->id, s->peer);
             pending.push_back(std::move(s));
         }
     }
@@ -361,15 +570,22 @@ struct Server::Impl : session::FrameSource {
             const ssize_t n = ::recv(s.fd.get(), buf.data(), std::min(buf.size(), budget), 0);
             if (n > 0) {
                 budget -= static_cast<std::size_t>(n);
+                s.bytes_received += static_cast<std::size_t>(n);
                 const bool was_idle = s.decoder.pending_bytes() == 0;
                 s.decoder.feed(buf.data(), static_cast<std::size_t>(n));
                 s.last_rx = Clock::now();
                 if (was_idle) s.message_started = s.last_rx;
+                bool completed = false;
                 while (auto m = s.decoder.next()) {
+                    completed = true;
                     handle(sp, std::move(*m));
                     if (!s.fd.valid()) return;  // closed while handling (busy)
+                    // HELLO's camera is being built: the rest stays unread until it is done.
+                    if (s.building_camera()) return;
                 }
-                if (s.decoder.pending_bytes() > 0 && was_idle) s.message_started = s.last_rx;
+                // A message that began in this read: its stall clock starts now (back-to-back
+                // large messages never leave the decoder idle, yet none of them stalls).
+                if (completed && s.decoder.pending_bytes() > 0) s.message_started = s.last_rx;
                 // Only HELLO may start a connection: refuse anything else from its header.
                 if (!s.hello_done)
                     if (auto h = s.decoder.pending_header(); h && h->type != MessageType::hello)
@@ -389,6 +605,7 @@ struct Server::Impl : session::FrameSource {
     }
 
     void check_timeouts(const std::shared_ptr<Session>& s) {
+        if (s->building_camera()) return;  // its HELLO is in; the build is bounded
         if (!s->hello_done && seconds_since(s->connected) > config.hello_timeout_s)
             return fail(s, ErrorCode::timeout, "no HELLO within " + std::to_string(config.hello_timeout_s) + " s");
         // A message must arrive whole within the stall timeout of its first byte, so a peer
@@ -421,7 +638,8 @@ struct Server::Impl : session::FrameSource {
             if (auto s = current_session()) conns.push_back(s);
             for (auto& v : current_viewers()) conns.push_back(std::move(v));
             std::vector<pollfd> fds = {{listener.get(), POLLIN, 0}, {wake_pipe[0], POLLIN, 0}};
-            for (const auto& c : conns) fds.push_back({c->fd.get(), POLLIN, 0});
+            // A connection whose camera is being built is not read (fd -1: poll skips it).
+            for (const auto& c : conns) fds.push_back({c->building_camera() ? -1 : c->fd.get(), POLLIN, 0});
             const std::size_t first_lingering = fds.size();
             for (const auto& l : lingering) fds.push_back({l.fd.get(), POLLIN, 0});
             ::poll(fds.data(), fds.size(), 100);
@@ -431,11 +649,15 @@ struct Server::Impl : session::FrameSource {
                 }
             }
             if (stopping) break;
+            finish_camera_builds();
             if (fds[0].revents & POLLIN) accept_connections();
             for (std::size_t i = 0; i < conns.size(); ++i) {
                 const auto& c = conns[i];
                 try {
-                    if (c->fd.valid() && (fds[2 + i].revents & (POLLIN | POLLHUP | POLLERR))) read_connection(c);
+                    // A camera just built: read what waited behind its HELLO now.
+                    const bool readable = (fds[2 + i].revents & (POLLIN | POLLHUP | POLLERR)) || (fds[2 + i].fd < 0 && !c->building_camera());
+                    if (c->fd.valid() && !c->building_camera() && readable) read_connection(c);
+                    if (c->fd.valid()) flush_tool_points(*c);
                     if (c->fd.valid()) check_timeouts(c);
                     if (c->fd.valid() && !c->open) close_connection(c, "the headset stopped reading (send timed out)");
                 } catch (const ProtocolError& e) {
@@ -489,6 +711,8 @@ struct Server::Impl : session::FrameSource {
 Server::Server(ServerConfig config, session::SessionCore& core)
     : impl_(std::make_unique<Impl>(std::move(config), core)) {
     auto& c = impl_->config;
+    if (auto problem = token_problem(c.token)) throw std::invalid_argument("--token: " + *problem);
+    if (auto problem = server_config_problem(c)) throw std::invalid_argument(*problem);
     if (!detail::is_loopback(c.bind) && c.token.empty())
         throw std::invalid_argument("--bind " + c.bind + " listens beyond loopback: a --token is required");
     if (c.port < 0 || c.port > 65535) throw std::invalid_argument("port " + std::to_string(c.port) + " is out of range");

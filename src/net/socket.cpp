@@ -22,21 +22,30 @@ void Fd::reset(int fd) {
 
 namespace {
 
-sockaddr_in resolve(const std::string& host, int port) {
-    sockaddr_in sa{};
-    sa.sin_family = AF_INET;
-    sa.sin_port = htons(static_cast<std::uint16_t>(port));
+/// IPv4 or IPv6: a literal address, "localhost" (127.0.0.1) or a host name (its first address).
+struct Address {
+    sockaddr_storage storage{};
+    socklen_t length = 0;
+    [[nodiscard]] const sockaddr* get() const { return reinterpret_cast<const sockaddr*>(&storage); }
+    [[nodiscard]] int family() const { return storage.ss_family; }
+};
+
+Address resolve(const std::string& host, int port) {
     const std::string h = host == "localhost" ? "127.0.0.1" : host;
-    if (::inet_pton(AF_INET, h.c_str(), &sa.sin_addr) == 1) return sa;
+    // "[::1]" as written in URLs is accepted too.
+    const std::string bare = h.size() > 2 && h.front() == '[' && h.back() == ']' ? h.substr(1, h.size() - 2) : h;
     addrinfo hints{};
-    hints.ai_family = AF_INET;
+    hints.ai_family = AF_UNSPEC;
     hints.ai_socktype = SOCK_STREAM;
     addrinfo* res = nullptr;
-    if (::getaddrinfo(h.c_str(), nullptr, &hints, &res) != 0 || res == nullptr)
+    const std::string service = std::to_string(port);
+    if (::getaddrinfo(bare.c_str(), service.c_str(), &hints, &res) != 0 || res == nullptr)
         throw std::runtime_error("cannot resolve address '" + host + "'");
-    sa.sin_addr = reinterpret_cast<sockaddr_in*>(res->ai_addr)->sin_addr;
+    Address a;
+    std::memcpy(&a.storage, res->ai_addr, res->ai_addrlen);
+    a.length = res->ai_addrlen;
     ::freeaddrinfo(res);
-    return sa;
+    return a;
 }
 
 std::string sys_error() { return std::strerror(errno); }
@@ -44,12 +53,13 @@ std::string sys_error() { return std::strerror(errno); }
 }  // namespace
 
 Fd listen_tcp(const std::string& address, int port, int backlog) {
-    const sockaddr_in sa = resolve(address, port);
-    Fd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    const Address sa = resolve(address, port);
+    Fd fd(::socket(sa.family(), SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (!fd.valid()) throw std::runtime_error("socket: " + sys_error());
     const int one = 1;
     ::setsockopt(fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&sa), sizeof sa) != 0)
+    if (sa.family() == AF_INET6) ::setsockopt(fd.get(), IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one);
+    if (::bind(fd.get(), sa.get(), sa.length) != 0)
         throw std::runtime_error("cannot listen on " + address + ":" + std::to_string(port) + ": " + sys_error());
     if (::listen(fd.get(), backlog) != 0) throw std::runtime_error("listen: " + sys_error());
     set_nonblocking(fd.get());
@@ -57,19 +67,20 @@ Fd listen_tcp(const std::string& address, int port, int backlog) {
 }
 
 int local_port(int fd) {
-    sockaddr_in sa{};
+    sockaddr_storage sa{};
     socklen_t n = sizeof sa;
     if (::getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &n) != 0) return -1;
-    return ntohs(sa.sin_port);
+    if (sa.ss_family == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6*>(&sa)->sin6_port);
+    return ntohs(reinterpret_cast<const sockaddr_in*>(&sa)->sin_port);
 }
 
 Fd connect_tcp(const std::string& host, int port, std::chrono::milliseconds timeout) {
-    const sockaddr_in sa = resolve(host, port);
-    Fd fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    const Address sa = resolve(host, port);
+    Fd fd(::socket(sa.family(), SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (!fd.valid()) throw std::runtime_error("socket: " + sys_error());
     set_nonblocking(fd.get());
     const std::string where = host + ":" + std::to_string(port);
-    if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&sa), sizeof sa) != 0) {
+    if (::connect(fd.get(), sa.get(), sa.length) != 0) {
         if (errno != EINPROGRESS) throw std::runtime_error("cannot connect to " + where + ": " + sys_error());
         pollfd p{fd.get(), POLLOUT, 0};
         if (::poll(&p, 1, static_cast<int>(timeout.count())) != 1)
@@ -86,12 +97,23 @@ Fd connect_tcp(const std::string& host, int port, std::chrono::milliseconds time
 void set_nonblocking(int fd) { ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL, 0) | O_NONBLOCK); }
 
 std::string peer_name(int fd) {
-    sockaddr_in sa{};
+    sockaddr_storage sa{};
     socklen_t n = sizeof sa;
     if (::getpeername(fd, reinterpret_cast<sockaddr*>(&sa), &n) != 0) return "?";
-    char buf[INET_ADDRSTRLEN] = {};
-    ::inet_ntop(AF_INET, &sa.sin_addr, buf, sizeof buf);
-    return std::string(buf) + ":" + std::to_string(ntohs(sa.sin_port));
+    char buf[INET6_ADDRSTRLEN] = {};
+    if (sa.ss_family == AF_INET6) {
+        const auto* a6 = reinterpret_cast<const sockaddr_in6*>(&sa);
+        ::inet_ntop(AF_INET6, &a6->sin6_addr, buf, sizeof buf);
+        return "[" + std::string(buf) + "]:" + std::to_string(ntohs(a6->sin6_port));
+    }
+    const auto* a4 = reinterpret_cast<const sockaddr_in*>(&sa);
+    ::inet_ntop(AF_INET, &a4->sin_addr, buf, sizeof buf);
+    return std::string(buf) + ":" + std::to_string(ntohs(a4->sin_port));
+}
+
+std::string peer_host(const std::string& peer) {
+    const auto colon = peer.rfind(':');
+    return colon == std::string::npos ? peer : peer.substr(0, colon);
 }
 
 void set_nodelay(int fd) {
@@ -101,9 +123,13 @@ void set_nodelay(int fd) {
 
 bool is_loopback(const std::string& address) {
     if (address == "localhost") return true;
+    const std::string bare = address.size() > 2 && address.front() == '[' && address.back() == ']'
+                                 ? address.substr(1, address.size() - 2) : address;
     in_addr a{};
-    if (::inet_pton(AF_INET, address.c_str(), &a) != 1) return false;
-    return (ntohl(a.s_addr) >> 24) == 127;
+    if (::inet_pton(AF_INET, bare.c_str(), &a) == 1) return (ntohl(a.s_addr) >> 24) == 127;
+    in6_addr a6{};
+    if (::inet_pton(AF_INET6, bare.c_str(), &a6) == 1) return IN6_IS_ADDR_LOOPBACK(&a6);
+    return false;
 }
 
 bool send_all(int fd, const std::uint8_t* data, std::size_t size, std::chrono::milliseconds timeout) {

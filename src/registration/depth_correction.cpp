@@ -253,7 +253,8 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
         if (p.fit_incidence) fit_incidence_term(range_error, cos_incidence, p, c);
     }
     // Each measured point less its along-ray error at its own tilt: what (R, t) is fitted on.
-    const auto along_ray = [&](std::size_t i) {
+    // Structured bindings are named through init-captures: clang before 16 cannot capture them.
+    const auto along_ray = [&, &measured = measured, &cos_incidence = cos_incidence](std::size_t i) {
         const Vec3& m = measured[i];
         const double extra_mm = c.incidence_mm * incidence_x(cos_incidence[i]);
         return Vec3(c.apply(m) - c.T_corrected_measured.linear() * (m.normalized() * extra_mm));

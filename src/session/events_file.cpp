@@ -2,6 +2,7 @@
 
 #include <fstream>
 
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/json_codec.hpp"
 
@@ -90,9 +91,14 @@ std::vector<RecordedEvent> read_events(const std::filesystem::path& recording) {
         ++n;
         if (line.empty()) continue;
         try {
-            const json j = json::parse(line);
+            const json j = parse_json(line, "JSON");
             StrictObject o(j, "");
             const auto before = o.require_as<std::uint64_t>("before_frame");
+            if (o.has("events_not_recorded")) {  // the recorder held too many before the first frame
+                (void)o.require_as<std::uint64_t>("events_not_recorded");
+                o.finish();
+                continue;
+            }
             out.push_back({before, event_from_json(o.require("event"))});
             o.finish();
         } catch (const std::exception& e) {

@@ -1,5 +1,6 @@
 #include "easyreg/session/poses_sink.hpp"
 
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/core/errors.hpp"
 #include "easyreg/io/json_codec.hpp"
 
@@ -27,7 +28,7 @@ PosesJsonlSink::PosesJsonlSink(const std::filesystem::path& path) : path_(path),
 
 void PosesJsonlSink::on_frame(const SessionFrame& f) {
     if (!f.result) return;
-    out_ << frame_result_to_json(*f.result).dump() << '\n';
+    out_ << dump_json(frame_result_to_json(*f.result)) << '\n';
     if (!out_) throw OutputError(path_.string() + ": write failed");
 }
 

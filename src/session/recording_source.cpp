@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/core/errors.hpp"
 #include "easyreg/core/ticks.hpp"
 #include "easyreg/io/json_codec.hpp"
@@ -22,7 +23,7 @@ RecordingSource::RecordingSource(const std::filesystem::path& recording, Recordi
     : reader_(recording), options_(options), events_(read_events(recording)) {
     // The reader owns the camera; the pipeline shares it for as long as this source lives.
     camera_ = std::shared_ptr<const CameraModel>(&reader_.camera(), [](const CameraModel*) {});
-    const auto meta = nlohmann::json::parse(reader_.metadata_json(), nullptr, false);
+    const auto meta = parse_json_or_discarded(reader_.metadata_json());
     if (meta.is_object() && meta.contains("T_rig_camera")) {
         try {
             T_rig_camera_ = pose_from_json(meta["T_rig_camera"], "metadata T_rig_camera");

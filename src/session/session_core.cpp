@@ -277,6 +277,7 @@ void SessionCore::status_tick(bool live) {
     }
     t.camera = camera_source_;
     t.warning = camera_warning_;
+    t.correction_refused = pipeline_.correction_refused().value_or("");
     if (connection_ != 0) emit_status(t, connection_);
 }
 

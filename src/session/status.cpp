@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "easyreg/io/json_text.hpp"
 #include "easyreg/io/json_codec.hpp"
 
 namespace easyreg::session {
@@ -20,6 +21,7 @@ struct ToJson {
                 {"rmse_mm", t.rmse_mm}};
         if (!t.camera.empty()) j["camera"] = t.camera;
         if (!t.warning.empty()) j["warning"] = t.warning;
+        if (!t.correction_refused.empty()) j["correction_refused"] = t.correction_refused;
         return j;
     }
     json operator()(const RoiSet& r) const {
@@ -63,7 +65,7 @@ const char* command_name(Command c) {
 }
 
 std::string status_to_json(const StatusEvent& event) {
-    return std::visit(ToJson{}, event).dump(-1, ' ', false, json::error_handler_t::replace);
+    return dump_json(std::visit(ToJson{}, event));
 }
 
 }  // namespace easyreg::session

@@ -4,6 +4,8 @@
 #include <stdexcept>
 
 #include "easyreg/io/json_codec.hpp"
+#include "easyreg/io/json_text.hpp"
+#include "easyreg/core/errors.hpp"
 #include "easyreg/sim/scenario.hpp"
 
 namespace easyreg::sim {
@@ -133,15 +135,15 @@ std::string sensor_model_json(const SensorModelParams& params) {
     const SensorFields fields = sensor_fields(copy);
     for (const auto& [key, flag] : fields.flags) j[key] = *flag;
     for (const auto& [key, value] : fields.numbers) j[key] = *value;
-    return j.dump();
+    return dump_json(j);
 }
 
 Scenario parse_scenario_json(const std::string& text, const TriangleMesh& mesh) {
     json j;
     try {
-        j = json::parse(text);
-    } catch (const json::exception& e) {
-        throw std::invalid_argument(std::string("scenario is not valid JSON: ") + e.what());
+        j = parse_json(text, "scenario");
+    } catch (const InputError& e) {
+        throw std::invalid_argument(e.what());
     }
     only_keys(j, "scenario", {"fps", "frames", "seed", "start_ticks", "anatomy", "view", "head",
                               "table", "occluders", "boards", "sensor", "comment"});

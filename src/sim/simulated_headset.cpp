@@ -7,6 +7,7 @@
 #include <chrono>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include "easyreg/io/json_text.hpp"
 #include <random>
 #include <thread>
 
@@ -34,7 +35,7 @@ std::vector<Vec3> trace_tool_points(const sim::Simulator& simulator, const sim::
         if (u < 0 || v < 0 || u >= f.frame.width || v >= f.frame.height) continue;
         const std::uint16_t d = f.frame.depth_at(u, v);
         if (!is_valid_depth(d) || std::abs(simulator.true_range_mm(0, q) - q.norm()) > 2.0) continue;
-        visible.push_back(q);
+        visible.push_back(q + o.tool_offset_mm * n);
     }
     std::mt19937_64 rng(o.seed);
     std::shuffle(visible.begin(), visible.end(), rng);
@@ -140,7 +141,7 @@ SimulatedSession run_simulated_headset(const sim::Simulator& simulator, const Po
                 f.answered_s = std::chrono::duration<double>(now - t0).count();
             } else if (const auto* s = std::get_if<StatusMessage>(&*m)) {
                 out.status.push_back(s->json);
-                const auto j = nlohmann::json::parse(s->json, nullptr, false);
+                const auto j = parse_json_or_discarded(s->json);
                 if (j.is_object() && j.contains("event") && j["event"] == "registered" && !out.context.registration_ms &&
                     j.contains("registration_ms") && j["registration_ms"].is_number())
                     out.context.registration_ms = j["registration_ms"].get<double>();

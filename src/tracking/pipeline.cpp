@@ -278,6 +278,7 @@ FrameResult TrackingPipeline::process(const Frame& frame) {
     FrameResult out;
     out.frame_sequence = frame.sequence;
     out.host_ticks = frame.host_ticks;
+    out.correction_refused = correction_refused_.has_value();
     ++counters_.frames;
     if (!frame.consistent() || frame.width != camera_->width() || frame.height != camera_->height()) {
         // Never TRACKING without this frame's pose, here too.
@@ -333,6 +334,12 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     for (const auto& p : tool_camera) radius = std::max(radius, (p - centre).norm());
     const SphereRegion region{centre, radius + params_.correction_region_margin_mm};
     DepthCorrectionFit fit = fit_depth_correction_along_rays(frame, *camera_, tool_camera, region, params_.correction);
+    if (auto why = implausible_correction(fit, params_.correction_limits)) {
+        correction_refused_ = *why;
+        throw std::invalid_argument("correction refused: " + *why + "; tracking goes on with " +
+                                    (correction_ ? "the previous correction" : "no correction"));
+    }
+    correction_refused_.reset();
     correction_ = fit.correction;
     return fit;
 }

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "easyreg/session/status.hpp"
+#include "easyreg/io/json_text.hpp"
 
 namespace easyreg::view::detail {
 namespace {
@@ -81,7 +82,7 @@ void WebState::on_status(const session::StatusEvent& status, std::uint64_t) {
     }
     push_bounded(events_,
                  nlohmann::json{{"id", ++next_id_}, {"t_s", t_s()}, {"wall_ms", wall_ms()},
-                                {"event", nlohmann::json::parse(session::status_to_json(status))}},
+                                {"event", parse_json(session::status_to_json(status), "status event")}},
                  kMaxEvents);
 }
 

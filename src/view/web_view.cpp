@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include "easyreg/io/json_text.hpp"
 #include <thread>
 
 #include "easyreg/core/stats.hpp"
@@ -56,7 +57,7 @@ private:
 void send_json(httplib::Response& res, const json& j, int status = 200) {
     res.status = status;
     res.set_header("Cache-Control", "no-store");
-    res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+    res.set_content(dump_json(j), "application/json");
 }
 
 std::optional<session::Command> command_named(const std::string& name) {
@@ -165,7 +166,7 @@ struct WebView::Impl {
     }
 
     static std::optional<json> body_json(const httplib::Request& req, httplib::Response& res) {
-        auto j = json::parse(req.body, nullptr, false);
+        auto j = parse_json_or_discarded(req.body);
         if (j.is_discarded() || !j.is_object()) {
             send_json(res, {{"error", "the body is not a JSON object"}}, 400);
             return std::nullopt;

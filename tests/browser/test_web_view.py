@@ -31,7 +31,7 @@ import urllib.request
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
-TOKEN = "s3cret"
+TOKEN = "s3cret-token"
 
 
 class Failure(Exception):

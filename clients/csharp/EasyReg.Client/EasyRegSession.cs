@@ -483,11 +483,13 @@ namespace EasyReg.Client
 
         /// <summary>
         /// ERRORs that retrying cannot fix: a wrong token, and a client/server mismatch (this client
-        /// sends what that server refuses, e.g. a headset HELLO to a viewers-only server).
+        /// sends what that server refuses, e.g. a headset HELLO to a viewers-only server), and a
+        /// camera table the server cannot use (the same table would be refused again).
         /// </summary>
         static bool IsFinal(ErrorCode code)
         {
-            return code == ErrorCode.AuthFailed || code == ErrorCode.UnexpectedMessage || code == ErrorCode.Malformed;
+            return code == ErrorCode.AuthFailed || code == ErrorCode.UnexpectedMessage || code == ErrorCode.Malformed ||
+                   code == ErrorCode.BadCamera;
         }
 
         static bool IsTimeout(Exception e)

@@ -88,7 +88,7 @@ namespace EasyReg.Client
     {
         BadMagic = 1, UnsupportedVersion = 2, TooLarge = 3, Malformed = 4, UnknownType = 5,
         AuthFailed = 6, Busy = 7, Timeout = 8, UnexpectedMessage = 9, NoCamera = 10, BadFrame = 11,
-        Internal = 12, ShuttingDown = 13,
+        Internal = 12, ShuttingDown = 13, BadCamera = 14, Superseded = 15,
     }
 
     public static class ErrorCodes
@@ -97,6 +97,7 @@ namespace EasyReg.Client
         {
             null, "bad_magic", "unsupported_version", "too_large", "malformed", "unknown_type", "auth_failed",
             "busy", "timeout", "unexpected_message", "no_camera", "bad_frame", "internal", "shutting_down",
+            "bad_camera", "superseded",
         };
 
         /// <summary>The server's snake_case name; "code_N" for a code this build does not know.</summary>

@@ -16,6 +16,11 @@
 
 namespace easyreg {
 
+/// Widest or tallest camera image accepted (the HoloLens 2's largest, the PV camera, is 3904
+/// wide). Pinhole and fisheye models tabulate a ray per pixel, so a size read from a file or a
+/// peer is bounded before that table is sized from it.
+inline constexpr int kMaxCameraSide = 4096;
+
 using Pixel = Eigen::Vector2d;
 
 class CameraModel {

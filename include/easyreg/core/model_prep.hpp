@@ -2,6 +2,7 @@
 // Preoperative model preparation: a segmented CT/MRI surface becomes an evenly spread point
 // cloud (mm) with outward normals, the form registration and tracking work on.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -28,10 +29,15 @@ struct UnitCheck {
                                                                    LengthUnit unit,
                                                                    const UnitCheck& check = {});
 
+/// Called now and then during thinning with the points chosen so far and the total, so an
+/// app can show progress (the core itself prints nothing).
+using SamplingProgress = std::function<void(std::size_t done, std::size_t total)>;
+
 struct SamplingParams {
     int points = 5000;         ///< points in the prepared model
     int oversample = 12;       ///< area-weighted candidates per output point before thinning
     std::uint64_t seed = 1;    ///< the sampling is deterministic for a seed
+    SamplingProgress progress; ///< optional
 };
 
 struct PreparedModel {
@@ -54,10 +60,12 @@ struct PreparedModel {
                                                      const SamplingParams& params = {});
 
 /// Indices of `count` points chosen by farthest-point sampling, starting at `first`;
-/// `final_radius` receives the distance of the last point chosen to the others.
+/// `final_radius` receives the distance of the last point chosen to the others. About
+/// N log(count) time (a kd-tree and a heap); the choices are exactly the all-pairs loop's.
 [[nodiscard]] std::vector<std::size_t> farthest_point_sample(const std::vector<Vec3>& points,
                                                              std::size_t count,
                                                              std::size_t first = 0,
-                                                             double* final_radius = nullptr);
+                                                             double* final_radius = nullptr,
+                                                             const SamplingProgress& progress = {});
 
 }  // namespace easyreg

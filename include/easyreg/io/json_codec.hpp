@@ -4,7 +4,9 @@
 // silently ignored (a misspelt key in a config or an events file must not pass unnoticed).
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
+#include <type_traits>
 #include <string_view>
 #include <vector>
 
@@ -57,6 +59,19 @@ public:
     void optional(std::string_view key, T& into) {
         if (has(key)) into = convert<T>(json_.at(std::string(key)), key);
     }
+    /// Like optional(), and the value must lie in [lo, hi] (finite): refused naming the key.
+    template <typename T>
+    void optional(std::string_view key, T& into, T lo, T hi) {
+        if (!has(key)) return;
+        const T v = convert<T>(json_.at(std::string(key)), key);
+        if (!(v >= lo && v <= hi))  // NaN fails too
+        {
+            std::ostringstream m;
+            m << '\'' << name(key) << "' must be " << lo << " to " << hi << ", not " << v;
+            throw std::invalid_argument(m.str());
+        }
+        into = v;
+    }
     /// Marks keys as known without reading them (kept for older files, or read elsewhere).
     void allow(std::initializer_list<std::string_view> keys);
     /// Throws std::invalid_argument naming the first key that was not asked for.
@@ -64,8 +79,26 @@ public:
     [[nodiscard]] std::string name(std::string_view key) const { return where_ + std::string(key); }
 
 private:
+    /// nlohmann converts between JSON types silently (true to 1, 2.7 to 2, -1 to a huge
+    /// unsigned): a config value of the wrong kind is refused here, naming the key.
     template <typename T>
     T convert(const nlohmann::json& v, std::string_view key) const {
+        const auto wrong = [&](const char* wanted) {
+            // The type only, never the value: a value nested 100,000 deep would recurse to dump.
+            std::ostringstream m;
+            m << '\'' << name(key) << "' must be " << wanted << ", not "
+              << (v.is_number() ? std::string("a number of another kind") : std::string("a JSON ") + v.type_name());
+            return std::invalid_argument(m.str());
+        };
+        if constexpr (std::is_same_v<T, bool>) {
+            if (!v.is_boolean()) throw wrong("true or false");
+        } else if constexpr (std::is_integral_v<T>) {
+            if (!v.is_number_integer()) throw wrong("an integer");
+            if (std::is_unsigned_v<T> && v.is_number_integer() && !v.is_number_unsigned() && v.get<long long>() < 0)
+                throw wrong("a non-negative integer");
+        } else if constexpr (std::is_floating_point_v<T>) {
+            if (!v.is_number()) throw wrong("a number");
+        }
         try {
             return v.get<T>();
         } catch (const nlohmann::json::exception&) {

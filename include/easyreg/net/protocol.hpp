@@ -64,6 +64,8 @@ enum class ErrorCode : std::uint16_t {
     bad_frame = 11,          ///< a FRAME whose size does not match the camera
     internal = 12,
     shutting_down = 13,
+    bad_camera = 14,         ///< HELLO's camera maps no usable ray (non-finite, degenerate, mostly empty)
+    superseded = 15,         ///< a new session from the same device took over this stale one
 };
 [[nodiscard]] const char* error_code_name(ErrorCode code);
 
@@ -84,7 +86,11 @@ struct Hello {
     std::string token;   ///< required when the server listens beyond loopback
     std::string device;  ///< e.g. "HoloLens 2 (serial …)"
     std::string app;     ///< e.g. "EasyREG Unity 1.0"
-    std::shared_ptr<const CameraModel> camera;  ///< the headset's own unit-ray table, if sent
+    /// The headset's own camera to send (encoding). Decoding leaves it empty and fills
+    /// `camera_block` instead: building a camera costs per-pixel work, which the server does
+    /// only for an authenticated peer and off its network thread (build_hello_camera).
+    std::shared_ptr<const CameraModel> camera;
+    std::vector<std::uint8_t> camera_block;  ///< as received, its size fields checked; empty: none sent
     std::optional<Pose> T_rig_camera;           ///< AHAT camera in the rig frame, if sent
     /// A display-only connection: it sends no frames and receives the session's POSEs and
     /// STATUS, whatever the frame source (HELLO flags bit 2).
@@ -143,6 +149,9 @@ inline constexpr std::uint16_t kWorldPose = 1u << 1;    ///< T_world_model is se
 inline constexpr std::uint16_t kCatchUp = 1u << 2;      ///< frame waited while registration ran
 inline constexpr std::uint16_t kVelocityValid = 1u << 3;
 inline constexpr std::uint16_t kRegistered = 1u << 4;    ///< global registration ran on this frame
+/// The session's last TOOL_POINTS fitted an implausible depth correction, which was refused:
+/// this pose rests on depth without it (STATUS correction_refused says why).
+inline constexpr std::uint16_t kCorrectionRefused = 1u << 5;
 }  // namespace pose_flags
 
 struct PoseMessage {
@@ -175,6 +184,10 @@ using Message = std::variant<Hello, FrameMessage, RoiMessage, ToolPointsMessage,
                              Welcome, ErrorMessage, PoseMessage, StatusMessage, Pong>;
 
 [[nodiscard]] MessageType type_of(const Message& message);
+
+/// Builds the camera a decoded HELLO carried and checks it maps usable rays
+/// (camera_usability_problem). Throws ProtocolError(bad_camera) saying what is wrong.
+[[nodiscard]] std::shared_ptr<const CameraModel> build_hello_camera(const std::vector<std::uint8_t>& camera_block);
 
 /// Header + payload, ready to send.
 [[nodiscard]] std::vector<std::uint8_t> encode(const Message& message, std::uint32_t sequence);

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "easyreg/session/session_core.hpp"
@@ -40,15 +41,24 @@ struct ServerConfig {
     bool accept_headsets = true;
     std::string frame_source;
     std::size_t max_viewers = 4;     ///< display-only connections at once
+    /// Connections waiting to say HELLO; when full, the oldest silent one makes room.
+    std::size_t max_pending = 32;
     /// The server's camera is the bundled table (no --camera): a headset whose HELLO carries
     /// no table would be served with another device's rays, which is warned about.
     bool camera_is_bundled = false;
 };
 
+/// nullopt when every value is in its range, else the first one that is not, named as in the
+/// config file ("server.send_timeout_s must be 0.05 to 30 s, not -1"). The ranges keep each
+/// timeout meaningful: no wait forever, no session dropped at once, every queue bounded.
+[[nodiscard]] std::optional<std::string> server_config_problem(const ServerConfig& config);
+
 /// Counts over the server's lifetime (thread-safe snapshot); per-session counts are in STATUS.
 struct ServerStats {
     std::uint64_t connections = 0, sessions = 0, rejected_busy = 0, rejected_auth = 0, protocol_errors = 0,
-                  timeouts = 0, viewers = 0;
+                  timeouts = 0, viewers = 0, superseded = 0;
+    std::uint64_t tool_points_superseded = 0;  ///< TOOL_POINTS replaced by a newer set within 0.2 s
+    std::uint64_t steering_dropped = 0;        ///< ROI/COMMAND beyond 20 a second
     std::uint64_t frames_received = 0, frames_processed = 0, frames_dropped = 0, frames_overflowed = 0,
                   catch_up_frames = 0;
 };

@@ -35,15 +35,17 @@ private:
 
 /// Listening socket on `address:port` (port 0: any free port). Throws std::runtime_error
 /// naming the address and the system's reason.
-Fd listen_tcp(const std::string& address, int port, int backlog = 4);
+Fd listen_tcp(const std::string& address, int port, int backlog = 64);  ///< IPv4 or IPv6
 [[nodiscard]] int local_port(int fd);
 /// Connects (blocking, with a timeout). Throws std::runtime_error.
 Fd connect_tcp(const std::string& host, int port, std::chrono::milliseconds timeout);
 void set_nonblocking(int fd);
 /// "address:port" of the connected peer.
-[[nodiscard]] std::string peer_name(int fd);
+[[nodiscard]] std::string peer_name(int fd);  ///< "1.2.3.4:5678" or "[::1]:5678"
+/// The address part of a peer_name ("1.2.3.4", "[::1]"): what per-address limits count by.
+[[nodiscard]] std::string peer_host(const std::string& peer);
 void set_nodelay(int fd);
-/// True when `address` is a loopback address (127.0.0.0/8 or "localhost").
+/// True when `address` is a loopback address (127.0.0.0/8, ::1 or "localhost").
 [[nodiscard]] bool is_loopback(const std::string& address);
 /// Sends every byte or fails: false on error or when `timeout` passes without progress.
 [[nodiscard]] bool send_all(int fd, const std::uint8_t* data, std::size_t size, std::chrono::milliseconds timeout);

@@ -23,6 +23,7 @@ struct StatusTick {
     double rmse_mm = 0;                   ///< of the last processed frame
     std::string camera;                   ///< SessionStart::camera_source (omitted when empty)
     std::string warning;                  ///< SessionStart::camera_warning (omitted when empty)
+    std::string correction_refused;       ///< why the last fitted correction was refused (omitted when empty)
 };
 struct RoiSet {
     Region region;

@@ -28,6 +28,9 @@ struct SimulatedHeadsetOptions {
     bool send_tool_points = true;  ///< tool-traced points on the visible anatomy (world frame)
     int tool_points = 100;         ///< a traced path: about as many as a user collects in a minute
     double tool_noise_mm = 0.3;    ///< tracked tool tip error
+    /// Tool points traced this far off the surface, along its outward normal (a tool held above
+    /// the skin): what an implausible correction is fitted from.
+    double tool_offset_mm = 0.0;
     int repeat = 1;                ///< play the rendered frames this many times (long sessions)
     bool realtime = true;          ///< at the scenario's fps; else as fast as the socket takes them
     double linger_s = 3.0;         ///< wait this long for the last POSEs

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "easyreg/core/camera_model.hpp"
+#include "easyreg/registration/correction_plausibility.hpp"
 #include "easyreg/registration/depth_correction.hpp"
 #include "easyreg/core/frame.hpp"
 #include "easyreg/registration/global_registration.hpp"
@@ -67,6 +68,8 @@ struct PipelineParams {
     DepthCorrectionParams correction;       ///< fitting TOOL_POINTS against a frame
     /// The fitted correction's region: the sphere around the tool points grown by this much.
     double correction_region_margin_mm = 20.0;
+    /// A fitted correction beyond these is refused (implausible_correction) and the previous kept.
+    CorrectionLimits correction_limits;
 };
 
 /// The model's velocity for display interpolation: `in_world` when both frames had rig poses.
@@ -89,6 +92,9 @@ struct FrameResult {
     std::size_t scene_points = 0;
     std::optional<ModelVelocity> velocity;
     bool registered = false;       ///< global registration ran on this frame
+    /// The session's last TOOL_POINTS fitted an implausible correction, which was refused: the
+    /// pose rests on the depth without it (POSE flag, STATUS correction_refused).
+    bool correction_refused = false;
     double registration_ms = 0;    ///< its time, when it ran
     double processing_ms = 0;      ///< the whole frame
     /// The pose the gate refused on this frame (a registration candidate or a tracking step),
@@ -121,6 +127,8 @@ public:
     void set_region(const Region& region, RegionFrame frame);
     void set_correction(std::optional<DepthCorrection> correction) { correction_ = std::move(correction); }
     [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
+    /// Why the last fitted correction was refused; nullopt when it was adopted (or none was fitted).
+    [[nodiscard]] const std::optional<std::string>& correction_refused() const { return correction_refused_; }
     [[nodiscard]] const Region& region() const { return region_; }
     [[nodiscard]] RegionFrame region_frame() const { return region_frame_; }
     /// Fits the region-specific depth correction from tool-traced points against `frame`'s
@@ -171,6 +179,7 @@ private:
     Region region_;
     RegionFrame region_frame_ = RegionFrame::camera;
     std::optional<DepthCorrection> correction_;
+    std::optional<std::string> correction_refused_;
 
     TrackingState state_ = TrackingState::searching;
     bool paused_ = false;
