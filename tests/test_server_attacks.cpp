@@ -363,6 +363,10 @@ TEST(ServerAttacks, NonsenseConfigurationValuesAreRefusedByName) {
               std::string::npos);
     EXPECT_NE(config_error(R"({"pipeline": {"correction_max_offset_mm": 500}})").find("pipeline.correction_max_offset_mm"),
               std::string::npos);
+    // Nested 100,000 deep (it overflowed the stack when its error message quoted the value).
+    EXPECT_NE(config_error(R"({"pipeline": {"box_margin_mm": )" + std::string(100000, '[') + std::string(100000, ']') + "}}")
+                  .find("nested deeper than 64"),
+              std::string::npos);
     EXPECT_EQ(config_error(R"({"server": {"send_timeout_s": 1, "idle_timeout_s": 20, "queue_frames": 32},
                               "gate": {"max_rmse_mm": 2.0}, "pipeline": {"correction_max_offset_mm": 20}})"),
               "accepted");

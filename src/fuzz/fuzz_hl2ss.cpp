@@ -51,7 +51,9 @@ void calibration(const std::uint8_t* data, std::size_t size) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     if (size == 0) return 0;
-    if (data[0] % 2 == 0) packet(data + 1, size - 1);
-    else calibration(data + 1, size - 1);
+    // The calibration writes and reads back 4 MB and builds a 512 x 512 camera (~0.3 s under
+    // ASan): one input in 16, so the packet decoder gets most of the time.
+    if (data[0] % 16 == 1) calibration(data + 1, size - 1);
+    else packet(data + 1, size - 1);
     return 0;
 }

@@ -9,7 +9,10 @@
 namespace {
 
 void use(const easyreg::net::Message& m) {
-    if (const auto* h = std::get_if<easyreg::net::Hello>(&m); h && !h->camera_block.empty()) {
+    // Cameras up to 64 x 64 pixels: the per-pixel build is the same code at any size, and a
+    // 1024 x 1024 lens model costs ~1 s under ASan, which would starve the decoder of inputs.
+    const auto* h = std::get_if<easyreg::net::Hello>(&m);
+    if (h && h->camera_block.size() >= 5 && (h->camera_block[1] | h->camera_block[2] << 8) * (h->camera_block[3] | h->camera_block[4] << 8) <= 4096) {
         try {
             (void)easyreg::net::build_hello_camera(h->camera_block);
         } catch (const easyreg::net::ProtocolError&) {
