@@ -175,8 +175,11 @@ namespace EasyReg.Client.Tests
             Check("codec ERROR round trip, shutting_down = 13", e.Code == ErrorCode.ShuttingDown && (int)e.Code == 13 && e.CodeName == "shutting_down" && e.Text == "the server is stopping");
             // The server has no code 14: it is an unknown code like any other, not "bad_camera".
             ErrorCode parsed;
-            Check("codec ERROR 14 is unknown (code_14), \"bad_camera\" does not parse",
-                  ErrorCodes.Name((ErrorCode)14) == "code_14" && !ErrorCodes.TryParse("bad_camera", out parsed) && ErrorCodes.TryParse("shutting_down", out parsed) && parsed == ErrorCode.ShuttingDown);
+            Check("codec ERROR 16 is unknown (code_16), \"no_such_code\" does not parse, bad_camera and superseded do",
+                  ErrorCodes.Name((ErrorCode)16) == "code_16" && !ErrorCodes.TryParse("no_such_code", out parsed) &&
+                  ErrorCodes.TryParse("bad_camera", out parsed) && parsed == ErrorCode.BadCamera &&
+                  ErrorCodes.TryParse("superseded", out parsed) && parsed == ErrorCode.Superseded &&
+                  ErrorCodes.TryParse("shutting_down", out parsed) && parsed == ErrorCode.ShuttingDown);
             e = RoundTrip(new ErrorMessage { Code = (ErrorCode)99, Text = "future" });
             Check("codec ERROR unknown code kept as its number", (int)e.Code == 99 && ErrorCodes.Name(e.Code) == "code_99");
             string[] names = { "bad_magic", "unsupported_version", "too_large", "malformed", "unknown_type", "auth_failed", "busy", "timeout",
