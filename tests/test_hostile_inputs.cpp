@@ -25,25 +25,9 @@
 namespace easyreg {
 namespace {
 
-struct Run {
-    int code = -1;
-    std::string out;  // stdout and stderr together
-};
-
-Run run(const std::string& args) {
-    Run r;
-    const std::string cmd = std::string(EASYREG_BINARY) + " " + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    std::size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
-
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using Run = test::CliRun;
+Run run(const std::string& args) { return test::run_cli(args); }
+std::string q(const std::filesystem::path& p) { return test::quoted(p); }
 
 std::string input_error(const std::function<void()>& f) {
     try {

@@ -2,6 +2,10 @@
 // Paths and small helpers shared by the test suites.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <random>
@@ -59,5 +63,29 @@ inline TriangleMesh square_mesh(double half_mm) {
     m.faces = {{0, 1, 2}, {0, 2, 3}};
     return m;
 }
+
+/// `p` in single quotes, for a shell command line.
+inline std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+#ifdef EASYREG_BINARY
+/// What `easyreg ARGS` printed (stdout and stderr together) and its exit code (-1: killed).
+struct CliRun {
+    int code = -1;
+    std::string out;
+};
+
+inline CliRun run_cli(const std::string& args) {
+    CliRun r;
+    const std::string cmd = std::string(EASYREG_BINARY) + " " + args + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf;
+    std::size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+#endif
 
 }  // namespace easyreg::test
