@@ -1,5 +1,6 @@
 #include "easyreg/core/frame_cloud.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -60,8 +61,12 @@ FrameCloud frame_to_cloud(const Frame& frame, const CameraModel& camera,
     out.pixels.reserve(expect);
     if (prm.compute_normals) out.cloud.normals.reserve(expect);
 
-    for (int v = 0; v < frame.height; v += s) {
-        for (int u = 0; u < frame.width; u += s) {
+    // The window's first pixel on the whole frame's stride grid.
+    auto first_on_grid = [s](int from) { return (std::max(0, from) + s - 1) / s * s; };
+    const PixelWindow w = prm.window.value_or(PixelWindow{0, 0, frame.width, frame.height});
+    const int u_end = std::min(w.u1, frame.width), v_end = std::min(w.v1, frame.height);
+    for (int v = first_on_grid(w.v0); v < v_end; v += s) {
+        for (int u = first_on_grid(w.u0); u < u_end; u += s) {
             const GridPoint c = grid_point(frame, camera, prm, u, v);
             if (!c.ok || !region_contains(prm.region, c.p)) continue;
             if (prm.compute_normals) {

@@ -1,6 +1,7 @@
 #pragma once
 // AHAT frame -> camera-frame point cloud (mm), keeping track of which pixel each point is.
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "easyreg/core/camera_model.hpp"
@@ -10,9 +11,17 @@
 
 namespace easyreg {
 
+/// The pixels u0 ≤ u < u1, v0 ≤ v < v1.
+struct PixelWindow {
+    int u0 = 0, v0 = 0, u1 = 0, v1 = 0;
+};
+
 struct FrameCloudParams {
     int pixel_stride = 1;          ///< use every n-th pixel in u and in v (1 = all pixels)
     Region region;                 ///< camera frame; points outside are dropped
+    /// Only these pixels (on the same stride grid as the whole frame, so a window gives the
+    /// same points as the whole frame there; neighbours for normals may lie outside it).
+    std::optional<PixelWindow> window;
     double min_depth_mm = 100.0;   ///< AHAT is not usable closer than about 10 cm
     double max_depth_mm = 1100.0;  ///< AHAT wraps phase beyond about 1055 mm
     /// Normals from the pixel grid (neighbours one stride away), oriented towards the camera.
