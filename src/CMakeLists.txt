@@ -78,6 +78,7 @@ add_library(easyreg_registration STATIC
   registration/icp_point_to_point.cpp
   registration/icp_quality.cpp
   registration/incidence_correction.cpp
+  registration/surface_bias.cpp
   registration/nearest_grid.cpp
   registration/nearest_neighbors.cpp
   registration/sparse_icp.cpp

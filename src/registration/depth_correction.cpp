@@ -265,6 +265,8 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
     for (std::size_t i = 0; i < tool.size(); ++i) {
         fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
         fit.after.distance_mm.push_back((along_ray(i) - tool[i]).norm());
+        fit.residual_at.push_back(tool[i]);
+        fit.residual_mm.push_back((along_ray(i) - tool[i]).dot(tool[i].normalized()));
     }
     fit.correction = c;
     const double b = fit.before.median_mm();

@@ -3,8 +3,9 @@
 namespace easyreg {
 
 PointCloud remove_incidence_bias(const IcpTarget& model, PointCloud scene, const Pose& T_camera_model,
-                                 const DepthCorrection& c, double max_distance_mm) {
-    if (c.incidence_mm == 0.0 || !model.cloud().has_normals()) return scene;
+                                 const DepthCorrection& c, const std::vector<float>* surface_bias_mm, double max_distance_mm) {
+    const bool mapped = surface_bias_mm && surface_bias_mm->size() == model.cloud().size();
+    if ((c.incidence_mm == 0.0 && !mapped) || !model.cloud().has_normals()) return scene;
     const Pose T_model_camera = T_camera_model.inverse();
     const auto& normals = model.cloud().normals;
     for (Vec3& p : scene.points) {
@@ -13,7 +14,8 @@ PointCloud remove_incidence_bias(const IcpTarget& model, PointCloud scene, const
         if (hit.index < 0 || hit.distance_sq_mm2 > max_distance_mm * max_distance_mm) continue;
         const Vec3 n_camera = T_camera_model.linear() * normals[static_cast<std::size_t>(hit.index)];
         const Vec3 ray = p.normalized();
-        p -= ray * c.incidence_range_mm(n_camera.dot(ray));
+        const double residual_mm = mapped ? (*surface_bias_mm)[static_cast<std::size_t>(hit.index)] : 0.0;
+        p -= ray * (c.incidence_range_mm(n_camera.dot(ray)) + residual_mm);
     }
     return scene;
 }

@@ -102,8 +102,19 @@ Pose TrackingPipeline::T_camera_region(const Frame& frame) const {
     return Pose::Identity();
 }
 
-PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only) const {
+PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const {
+    // The box filter would drop every other pixel's point anyway; reading only these halves
+    // the frame's cost (most of it is memory traffic through the unit-ray table). A pixel of
+    // stride padding: the window's edge rounds outwards onto the stride grid.
+    const auto window = model_box_pixel_window(*camera_, model_box_, T_camera_model, params_.box_margin_mm,
+                                               correction_ ? &*correction_ : nullptr, params_.tracking_pixel_stride + 1);
+    return scene_cloud(frame, params_.tracking_pixel_stride, false, window);
+}
+
+PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only,
+                                         const std::optional<PixelWindow>& window) const {
     FrameCloudParams fp;
+    fp.window = window;
     fp.pixel_stride = stride;
     // Global registration estimates its own normals on a 4 mm grid; tracking uses the pixel
     // grid's (the normal test keeps the near surface from pairing with the far side).
@@ -116,7 +127,8 @@ PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool re
 
 PointCloud TrackingPipeline::without_incidence_bias(PointCloud scene, const Pose& T_camera_model) const {
     if (!correction_) return scene;
-    return remove_incidence_bias(*model_target_, std::move(scene), T_camera_model, *correction_);
+    return remove_incidence_bias(*model_target_, std::move(scene), T_camera_model, *correction_,
+                                 surface_bias_mm_.empty() ? nullptr : &surface_bias_mm_);
 }
 
 std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const {
@@ -185,10 +197,24 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     return true;
 }
 
+void TrackingPipeline::map_residuals_onto_model(const Frame& frame, const Pose& T_camera_model) {
+    // The tool traced the anatomy where it lay when the fit ran; the first accepted pose says
+    // where that surface is on the model (the paper's workflow: correct, then register).
+    const auto T_wc = T_world_camera(frame);
+    if (pending_residuals_->world && !T_wc) return;  // wait for a frame with the head pose
+    const Pose T_model_ref = pending_residuals_->world ? Pose(T_camera_model.inverse() * T_wc->inverse())
+                                                       : Pose(T_camera_model.inverse());
+    std::vector<Vec3> at_model;
+    for (const auto& p : pending_residuals_->at) at_model.push_back(T_model_ref * p);
+    surface_bias_mm_ = surface_bias_map(model_target_->cloud(), at_model, pending_residuals_->mm, params_.surface_bias);
+    pending_residuals_.reset();
+}
+
 void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
     out.state = TrackingState::tracking;
     out.reason = PoseReason::none;
     out.pose_valid = true;
+    if (pending_residuals_) map_residuals_onto_model(frame, out.T_camera_model);
     const auto T_wc = T_world_camera(frame);
     if (T_wc) out.T_world_model = *T_wc * out.T_camera_model;
     if (last_success_) {
@@ -251,7 +277,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
         return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned
                                                                  : PoseReason::few_inliers);
-    const PointCloud tracking_scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
+    const PointCloud tracking_scene = tracking_scene_near(frame, r.T_camera_model);
     if (!track_from(tracking_scene, r.T_camera_model, frame, out, StepKind::handover)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;
     registration_support_ = out.inlier_fraction * static_cast<double>(out.scene_points);
@@ -264,7 +290,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
 void TrackingPipeline::track(const Frame& frame, FrameResult& out, StepKind kind) {
     const std::optional<Pose> start = predicted_start(frame);
     if (!start) return search(frame, out);
-    const PointCloud scene = scene_cloud(frame, params_.tracking_pixel_stride, false);
+    const PointCloud scene = tracking_scene_near(frame, *start);
     if (track_from(scene, *start, frame, out, kind)) return accept(frame, out);
     ++failures_;
     ++counters_.lost;
@@ -341,6 +367,16 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     }
     correction_refused_.reset();
     correction_ = fit.correction;
+    surface_bias_mm_.clear();  // the old map measured what the old correction left
+    pending_residuals_.reset();
+    if (params_.correction_surface_map && !fit.residual_at.empty()) {
+        PendingResiduals r{fit.residual_at, fit.residual_mm, false};
+        if (const auto T_wc = T_world_camera(frame)) {
+            for (auto& p : r.at) p = *T_wc * p;
+            r.world = true;
+        }
+        pending_residuals_ = std::move(r);
+    }
     return fit;
 }
 

@@ -16,8 +16,11 @@ namespace easyreg {
 /// correction's region, points with no model point
 /// within `max_distance_mm` and every point when incidence_mm is 0 are unchanged; normals are
 /// kept.
+/// With `surface_bias_mm` (one value per model point: surface_bias.hpp), that point's residual
+/// range error is taken off too.
 [[nodiscard]] PointCloud remove_incidence_bias(const IcpTarget& model, PointCloud scene_camera,
                                                const Pose& T_camera_model, const DepthCorrection& correction,
+                                               const std::vector<float>* surface_bias_mm = nullptr,
                                                double max_distance_mm = 10.0);
 
 }  // namespace easyreg

@@ -12,8 +12,10 @@
 #include "easyreg/registration/correction_plausibility.hpp"
 #include "easyreg/registration/depth_correction.hpp"
 #include "easyreg/core/frame.hpp"
+#include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/registration/global_registration.hpp"
 #include "easyreg/registration/icp.hpp"
+#include "easyreg/registration/surface_bias.hpp"
 #include "easyreg/core/roi.hpp"
 #include "easyreg/tracking/tracking_state.hpp"
 
@@ -70,6 +72,11 @@ struct PipelineParams {
     double correction_region_margin_mm = 20.0;
     /// A fitted correction beyond these is refused (implausible_correction) and the previous kept.
     CorrectionLimits correction_limits;
+    /// Also take off what the correction left at each tool point, mapped onto the model's
+    /// surface at the first pose accepted after the fit (surface_bias.hpp): the bias varying
+    /// across the skin and the table's multipath, where the tool traced.
+    bool correction_surface_map = true;
+    SurfaceBiasParams surface_bias;
 };
 
 /// The model's velocity for display interpolation: `in_world` when both frames had rig poses.
@@ -125,7 +132,12 @@ public:
     /// The user's region; a world-frame region is carried into each frame's camera frame
     /// with its rig pose (frames without one use it as if camera-frame).
     void set_region(const Region& region, RegionFrame frame);
-    void set_correction(std::optional<DepthCorrection> correction) { correction_ = std::move(correction); }
+    /// A correction from elsewhere (a file): no tool points, so no surface map.
+    void set_correction(std::optional<DepthCorrection> correction) {
+        correction_ = std::move(correction);
+        surface_bias_mm_.clear();
+        pending_residuals_.reset();
+    }
     [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
     /// Why the last fitted correction was refused; nullopt when it was adopted (or none was fitted).
     [[nodiscard]] const std::optional<std::string>& correction_refused() const { return correction_refused_; }
@@ -154,7 +166,10 @@ private:
         std::int64_t host_ticks;
     };
     [[nodiscard]] Pose T_camera_region(const Frame& frame) const;
-    [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only) const;
+    [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only,
+                                         const std::optional<PixelWindow>& window = std::nullopt) const;
+    /// The tracking scene: only the pixels that can see the model's box at `T_camera_model`.
+    [[nodiscard]] PointCloud tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const;
     /// The scene with the correction's incidence term taken off against the model at a pose.
     [[nodiscard]] PointCloud without_incidence_bias(PointCloud scene_camera, const Pose& T_camera_model) const;
     void search(const Frame& frame, FrameResult& out);
@@ -168,6 +183,7 @@ private:
                     StepKind kind = StepKind::normal);
     [[nodiscard]] std::optional<Pose> predicted_start(const Frame& frame) const;
     void accept(const Frame& frame, FrameResult& out);
+    void map_residuals_onto_model(const Frame& frame, const Pose& T_camera_model);
     [[nodiscard]] std::optional<Pose> T_world_camera(const Frame& frame) const;
 
     PipelineParams params_;
@@ -180,6 +196,15 @@ private:
     RegionFrame region_frame_ = RegionFrame::camera;
     std::optional<DepthCorrection> correction_;
     std::optional<std::string> correction_refused_;
+    /// The last fit's residuals, world frame when the frame had the head pose (else camera),
+    /// waiting for a pose to map them onto the model; then the map, one value per model point.
+    struct PendingResiduals {
+        std::vector<Vec3> at;
+        std::vector<double> mm;
+        bool world = false;
+    };
+    std::optional<PendingResiduals> pending_residuals_;
+    std::vector<float> surface_bias_mm_;
 
     TrackingState state_ = TrackingState::searching;
     bool paused_ = false;
