@@ -100,8 +100,11 @@ TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
     int code = -1;
     std::string out;
     const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "moving", code, out);
-    EXPECT_EQ(code, 1) << out;  // its accuracy gap on the realistic model
     expect_every_row_meets_the_targets(j, 1, out);
+    // Its rotation sits near the target (0.42-0.70 deg over runs since the surface map): the
+    // exit code must say which side this run fell on.
+    ASSERT_EQ(j["rows"].size(), 1u);
+    EXPECT_EQ(code, j["rows"][0]["meets_targets"].get<bool>() ? 0 : 1) << out;
 }
 
 TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
