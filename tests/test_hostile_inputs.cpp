@@ -236,6 +236,21 @@ TEST(HostileMesh, PlyFaceIndexBeyondIntIsRefused) {
     EXPECT_NE(input_error([&] { (void)read_surface(dir / "f.ply"); }).find("f.ply: vertex index"), std::string::npos);
 }
 
+TEST(HostileMesh, PlyListLengthThatIsNotANumberIsRefused) {
+    // Found by fuzz_mesh in CI: a float list-length type reading NaN passed `n < 0 || n > 1e6`
+    // and was cast to an integer (undefined behaviour).
+    test::TempDir dir;
+    std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nelement face 1\nproperty list float int vertex_indices\nend_header\n";
+    ply += std::string(36, '\0');  // three vertices at the origin
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    ply.append(reinterpret_cast<const char*>(&nan), 4);  // the face's list length (little-endian host)
+    ply += std::string(12, '\0');
+    std::ofstream(dir / "n.ply", std::ios::binary) << ply;
+    EXPECT_NE(input_error([&] { (void)read_surface(dir / "n.ply"); }).find("n.ply: implausible list length in face 0"),
+              std::string::npos);
+}
+
 void write_stl_triangles(const std::filesystem::path& p, const std::vector<std::array<float, 9>>& tris) {
     detail::ByteWriter w;
     w.put_bytes(std::string(80, ' ').data(), 80);

@@ -206,7 +206,8 @@ SurfaceData parse_ply(const std::vector<std::uint8_t>& bytes, const std::string&
                     continue;
                 }
                 const double n = reader.read(prop.count_type, what);
-                if (n < 0 || n > 1e6) throw InputError(file + ": implausible list length in " + what);
+                // Written so that NaN fails too (a float count type can carry one; its casts are undefined).
+                if (!(n >= 0 && n <= 1e6)) throw InputError(file + ": implausible list length in " + what);
                 const bool keep = is_face && static_cast<int>(p) == ifc;
                 if (keep) poly.resize(static_cast<std::size_t>(n));
                 for (int k = 0; k < static_cast<int>(n); ++k) {
