@@ -15,9 +15,10 @@ easyreg=./build/apps/easyreg
 mkdir -p out
 "$easyreg" prepare data/spine_lumbar_L1-L5_vhm.ply -o out/spine_model.ply --points 5000
 
-# The server on a free loopback port, recording the session and writing snapshots.
+# The server on a free loopback port, recording the session and writing snapshots (the demo's own
+# recording in out/: a re-run replaces it, so --overwrite).
 rm -rf out/snapshots
-"$easyreg" serve --model out/spine_model.ply --port 0 --record out/served_session.ereg --snapshots out/snapshots > out/serve.log 2>&1 &
+"$easyreg" serve --model out/spine_model.ply --port 0 --record out/served_session.ereg --overwrite --snapshots out/snapshots > out/serve.log 2>&1 &
 server=$!
 trap 'kill "$server" 2>/dev/null || true' EXIT
 port=""
