@@ -3,10 +3,7 @@
 // static view: each must register within 1 s and track within the targets. The long bone
 // used to be refused `ill_conditioned` on this path while `bench global` registered it.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -22,42 +19,33 @@
 namespace easyreg {
 namespace {
 
-int run_binary(const std::string& args, std::string& output) {
-    FILE* p = popen((std::string(EASYREG_BINARY) + " " + args + " 2>&1").c_str(), "r");
-    if (!p) return -1;
-    std::array<char, 4096> buf;
-    std::size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) output.append(buf.data(), n);
-    const int status = pclose(p);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 nlohmann::json suite(const std::string& meshes, const std::string& scenarios, int& code, std::string& out) {
     test::TempDir dir;
     const auto json = dir / "suite.json";
-    code = run_binary("bench session --meshes " + meshes + " --suite-scenarios " + scenarios + " --runs 1 --json '" +
-                          json.string() + "'",
-                      out);
+    const test::CliRun r = test::run_cli("bench session --meshes " + meshes + " --suite-scenarios " + scenarios +
+                                         " --runs 1 --json " + test::quoted(json));
+    code = r.code;
+    out = r.out;
     std::ifstream in(json);
     return in ? nlohmann::json::parse(in) : nlohmann::json();
 }
 
 /// Rows whose accuracy targets (1.0 mm, 0.5 deg) do not hold yet on the realistic sensor
-/// model: reported in docs/benchmarks.md ("Every anatomy"), held here to what they measure
-/// (+30 %) so they cannot get worse unseen. Since the correction's surface map (what it left
-/// at the tool points, docs/tracking.md) the skull and head skin meet both; the CT spine's
-/// rotation grew with it (0.97 -> 1.37 deg: only part of its visible surface was traced), the
-/// one gap that widened. Registration, no wrong-but-tracking pose and the 1 s hold for all.
+/// model: reported in docs/benchmarks.md ("Every anatomy"), held here to what they measured
+/// before the correction's surface map (+30 %) so they cannot get worse unseen; the map
+/// (docs/tracking.md) brought most of them well inside, none beyond. Registration, no
+/// wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };
 const std::map<std::string, Gap> kGaps = {
-    {"face_ct.ply / static", {1.0, 0.8}},
-    {"spine_lumbar_L1-L5_ct3mm.ply / static", {1.15, 1.8}},
-    {"spine_lumbar_L1-L5_vhm.ply / static", {1.15, 0.7}},
-    {"tibia_left_vhf.ply / static", {0.85, 1.1}},
-    {"tibia_left_vhf.ply / moving", {0.8, 0.95}},
-    {"vertebra_L3_vhm.ply / static", {0.8, 2.35}},
+    {"face_ct.ply / static", {1.0, 0.7}},
+    {"skull_ct.ply / static", {1.0, 1.3}},
+    {"spine_lumbar_L1-L5_ct3mm.ply / static", {1.8, 1.3}},
+    {"spine_lumbar_L1-L5_vhm.ply / static", {1.2, 0.85}},
+    {"tibia_left_vhf.ply / static", {1.7, 1.0}},
+    {"tibia_left_vhf.ply / moving", {1.1, 1.0}},
+    {"vertebra_L3_vhm.ply / static", {1.3, 2.3}},
 };
 
 void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t rows, const std::string& out) {

@@ -265,6 +265,9 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
     for (std::size_t i = 0; i < tool.size(); ++i) {
         fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
         fit.after.distance_mm.push_back((along_ray(i) - tool[i]).norm());
+        // Grazing pairs' window medians mix in the less tilted surface around them (why the
+        // incidence fit leaves them out): their residual is the pairing's error, not the bias.
+        if (cos_incidence[i] < p.min_incidence_fit_cos) continue;
         fit.residual_at.push_back(tool[i]);
         fit.residual_mm.push_back((along_ray(i) - tool[i]).dot(tool[i].normalized()));
     }
