@@ -1,18 +1,12 @@
 // The surface map of what the depth correction leaves: the kernel mean of the tool points'
-// residuals near each model point, shrunk to 0 where samples are few, 0 out of reach; and, on
-// the realistic sensor model, what it buys the tracked pose on the served pipeline.
+// residuals near each model point, shrunk to 0 where samples are few, 0 out of reach. What it
+// buys the tracked pose on the served path is held by tests/test_every_anatomy.cpp's bounds.
 #include <gtest/gtest.h>
 
-#include "easyreg/core/model_prep.hpp"
-#include "easyreg/io/camera_io.hpp"
-#include "easyreg/io/mesh_io.hpp"
+#include <cmath>
+#include <stdexcept>
+
 #include "easyreg/registration/surface_bias.hpp"
-#include "easyreg/sim/scenario.hpp"
-#include "easyreg/sim/sensor_model.hpp"
-#include "easyreg/sim/simulated_headset.hpp"
-#include "easyreg/sim/simulator.hpp"
-#include "easyreg/tracking/pipeline.hpp"
-#include "test_support.hpp"
 
 namespace easyreg {
 namespace {
