@@ -56,6 +56,7 @@ struct ConditionResult {
     int frames = 0, positions = 0;
     ModuleResult registration, tracking;
     double correction_reduction = 0.0;
+    std::optional<std::string> correction_failed;
 };
 
 /// The world-frame pose of every TRACKING result, by frame index, and the correction's
@@ -70,10 +71,12 @@ struct PoseCollector : session::SessionSink {
     void on_status(const session::StatusEvent& s, std::uint64_t) override {
         std::lock_guard lock(mutex);
         if (const auto* c = std::get_if<session::CorrectionApplied>(&s)) correction_reduction = c->reduction;
+        if (const auto* c = std::get_if<session::CorrectionFailed>(&s)) correction_failed = c->message;
     }
     std::mutex mutex;
     std::map<std::uint64_t, std::optional<Pose>> poses;  ///< frames processed; empty: not TRACKING
     double correction_reduction = 0.0;
+    std::optional<std::string> correction_failed;  ///< the session's correction_failed STATUS
 };
 
 /// One module through the session core, as `serve` and `replay` run it: the simulator as the
@@ -131,6 +134,7 @@ ConditionResult run_condition(const TriangleMesh& mesh, const PointCloud& model,
     const auto registered = run_module(simulator, model, camera, std::move(held));
     std::cerr << std::string(40, ' ') << "\r";
     out.correction_reduction = tracked->correction_reduction;
+    out.correction_failed = tracked->correction_failed;
 
     std::vector<Vec3> offsets;
     std::vector<double> rotations;
@@ -217,6 +221,10 @@ int run_bench_stage(const BenchStageArgs& a) {
                   << r.registration.refused << "/" << r.registration.poses << ", " << r.tracking.refused << "/"
                   << r.tracking.poses << "\n"
                   << std::flush;
+        // Said where the table is read: an uncorrected run still fills every cell (it once
+        // went unnoticed for days, the correction_reduction key 0 in the JSON).
+        if (r.correction_failed)
+            std::cout << "  " << c.name << " ran WITHOUT the depth correction: " << *r.correction_failed << "\n";
         rows.push_back({{"condition", c.name},
                         {"unit", c.rotation ? "deg" : "mm"},
                         {"amount", c.amount},
@@ -224,6 +232,7 @@ int run_bench_stage(const BenchStageArgs& a) {
                         {"positions", r.positions},
                         {"frames", r.frames},
                         {"correction_reduction", r.correction_reduction},
+                        {"correction_failed", r.correction_failed ? nlohmann::json(*r.correction_failed) : nlohmann::json(nullptr)},
                         {"paper_registration_median", paper ? nlohmann::json(*paper) : nlohmann::json(nullptr)},
                         {"registration", stats_json(r.registration)},
                         {"tracking", stats_json(r.tracking)}});

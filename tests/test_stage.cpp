@@ -3,7 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "easyreg/bench/stage_errors.hpp"
+#include "easyreg/core/model_prep.hpp"
+#include "easyreg/io/anatomy_io.hpp"
+#include "easyreg/sim/sensor_model.hpp"
+#include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/sim/stage_plan.hpp"
+#include "easyreg/tracking/pipeline.hpp"
 #include "test_support.hpp"
 
 namespace easyreg {
@@ -80,6 +85,40 @@ TEST(Stage, ThePlanHoldsEachPositionWhereTheStagePutIt) {
             EXPECT_NEAR(plan.holds[1].offset_mm.normalized().dot(axis), 1.0, 1e-9);
         }
     }
+}
+
+TEST(Stage, ThePrintsCorrectionIsAdoptedOnceItsLimitIsRaised) {
+    // PLA reads 10-18 mm far on the realistic sensor model (more where it tilts). With the
+    // offset limit raised to 20 mm, as docs/cli.md tells a phantom's user, pairing stayed at
+    // 15 mm: 44 of the 100 tool points paired and the correction was refused, so the whole
+    // stage experiment ran uncorrected (x50's relative error 1.01 mm instead of 0.24 mm).
+    const TriangleMesh mesh = load_anatomy_mesh(test::shared_data("spine_lumbar_L1-L5_vhm.ply"), LengthUnit::millimetre);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const auto camera = std::shared_ptr<const CameraModel>(&test::ahat_camera(), [](const CameraModel*) {});
+    sim::StagePlan plan = sim::make_stage_plan(mesh, sim::stage_conditions(1, 1).front(), {});
+    plan.scenario.sensor = sim::sensor_preset("realistic");
+    const sim::Simulator simulator(mesh, *camera, plan.scenario);
+    const sim::SimulatedFrame first = simulator.render(0);
+    const net::SimulatedUserInputs in = net::simulated_user_inputs(simulator, first, model, *camera, {});
+    ASSERT_TRUE(in.tool_points.has_value());
+
+    PipelineParams phantom;
+    phantom.correction_limits.max_offset_mm = 20.0;
+    TrackingPipeline raised(model, camera, phantom);
+    const DepthCorrectionFit fit = raised.fit_correction(first.frame, in.tool_points->points_mm, in.tool_points->frame);
+    // 60 pair (44 at 15 mm); half is what the plausibility rule asks. The rest read over 30 mm
+    // far or more than 3 mm off the others at their tilt (the print's bias varies across it).
+    EXPECT_GE(fit.paired, 55) << "of " << fit.tool_points;
+    EXPECT_GT(fit.correction.range_offset_mm, 10.0);  // the print's bias, beyond skin's limit
+    EXPECT_GE(fit.reduction, 0.7);
+    EXPECT_FALSE(raised.correction_refused().has_value());
+
+    // At the default limit the same print is still refused, saying why.
+    TrackingPipeline skin(model, camera);
+    EXPECT_THROW((void)skin.fit_correction(first.frame, in.tool_points->points_mm, in.tool_points->frame),
+                 std::invalid_argument);
+    ASSERT_TRUE(skin.correction_refused().has_value());
+    EXPECT_NE(skin.correction_refused()->find("mm"), std::string::npos) << *skin.correction_refused();
 }
 
 }  // namespace

@@ -359,7 +359,13 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     double radius = 0.0;
     for (const auto& p : tool_camera) radius = std::max(radius, (p - centre).norm());
     const SphereRegion region{centre, radius + params_.correction_region_margin_mm};
-    DepthCorrectionFit fit = fit_depth_correction_along_rays(frame, *camera_, tool_camera, region, params_.correction);
+    // Tool points pair as far as the limits let a correction reach: a surface facing the camera
+    // may read max_offset far, and the bias grows with tilt by up to half as much again at the
+    // tilts the fit uses. With pairing fixed at 15 mm, a PLA print whose limit was raised to
+    // 20 mm (as docs/cli.md says) paired 44 of its 100 tool points and was refused.
+    DepthCorrectionParams cp = params_.correction;
+    cp.max_pair_distance_mm = std::max(cp.max_pair_distance_mm, 1.5 * params_.correction_limits.max_offset_mm);
+    DepthCorrectionFit fit = fit_depth_correction_along_rays(frame, *camera_, tool_camera, region, cp);
     if (auto why = implausible_correction(fit, params_.correction_limits)) {
         correction_refused_ = *why;
         throw std::invalid_argument("correction refused: " + *why + "; tracking goes on with " +
