@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "bench_common.hpp"
@@ -32,8 +33,32 @@ struct SuiteRow {
     double lost_frames = NAN, recoveries = NAN, latency_median_ms = NAN, latency_p99_ms = NAN;
     std::size_t wrong_but_tracking = 0;
     std::string top_reason;  ///< the commonest not-tracking reason over the runs, with its count
+    int correction_refused_runs = 0;   ///< runs whose tool points fitted a refused correction
+    std::string correction_refusal;    ///< the first refusal's message
+    double correction_reduction = NAN; ///< median over the runs that adopted theirs
     std::vector<std::string> failures;
 };
+
+/// One session of a row: its report and what became of the correction its tool points fitted.
+struct SuiteRun {
+    session::SessionReport report;
+    std::optional<double> correction_reduction;  ///< correction_applied
+    std::optional<std::string> correction_failed;  ///< correction_failed
+};
+
+/// The session's STATUS texts say whether the correction was adopted: a refused one leaves the
+/// row running on an uncorrected (or the previous run's) surface, which its figures alone hide.
+SuiteRun run_of(const net::SimulatedSession& s) {
+    SuiteRun run{session::score_session(s.frames, s.context), std::nullopt, std::nullopt};
+    for (const auto& text : s.status) {
+        const auto j = nlohmann::json::parse(text, nullptr, false);
+        if (!j.is_object()) continue;
+        const std::string event = j.value("event", "");
+        if (event == "correction_applied") run.correction_reduction = j.value("reduction", NAN), run.correction_failed.reset();
+        if (event == "correction_failed") run.correction_failed = j.value("message", std::string("refused")), run.correction_reduction.reset();
+    }
+    return run;
+}
 
 double value_or_nan(const std::optional<double>& v) { return v ? *v : NAN; }
 
@@ -44,12 +69,18 @@ double median_of(const std::vector<double>& v) {
     return finite.size() == v.size() && !v.empty() ? median(finite) : NAN;
 }
 
-SuiteRow summarise(const std::string& mesh, const std::string& scenario, const std::vector<session::SessionReport>& reports) {
+SuiteRow summarise(const std::string& mesh, const std::string& scenario, const std::vector<SuiteRun>& runs) {
     SuiteRow row{mesh, scenario};
-    row.runs = static_cast<int>(reports.size());
-    std::vector<double> first, tm, tp, rm, rp, lost, rec, lm, lp;
+    row.runs = static_cast<int>(runs.size());
+    std::vector<double> first, tm, tp, rm, rp, lost, rec, lm, lp, reduction;
     std::map<std::string, int> reasons;
-    for (const auto& r : reports) {
+    for (const auto& run : runs) {
+        if (run.correction_failed) {
+            if (row.correction_refused_runs++ == 0) row.correction_refusal = *run.correction_failed;
+        } else if (run.correction_reduction) {
+            reduction.push_back(*run.correction_reduction);
+        }
+        const session::SessionReport& r = run.report;
         const auto ft = r.registration.first_tracking_s;
         if (ft) ++row.registered_runs;
         first.push_back(value_or_nan(ft));
@@ -73,6 +104,7 @@ SuiteRow summarise(const std::string& mesh, const std::string& scenario, const s
     row.recoveries = median(rec);
     row.latency_median_ms = median_of(lm);
     row.latency_p99_ms = median_of(lp);
+    if (!reduction.empty()) row.correction_reduction = median(reduction);
     int top = 0;
     for (const auto& [why, n] : reasons)
         if (n > top) {
@@ -84,6 +116,7 @@ SuiteRow summarise(const std::string& mesh, const std::string& scenario, const s
     if (!(row.translation_median_mm <= kMaxMedianMm)) row.failures.push_back("median <= 1.0 mm");
     if (!(row.rotation_median_deg <= kMaxMedianDeg)) row.failures.push_back("median <= 0.5 deg");
     if (row.wrong_but_tracking > 0) row.failures.push_back("no wrong-but-tracking");
+    if (row.correction_refused_runs > 0) row.failures.push_back("correction adopted");
     return row;
 }
 
@@ -104,6 +137,9 @@ nlohmann::json row_json(const SuiteRow& r) {
             {"latency_median_ms", num(r.latency_median_ms)},
             {"latency_p99_ms", num(r.latency_p99_ms)},
             {"top_not_tracking_reason", r.top_reason},
+            {"correction_refused_runs", r.correction_refused_runs},
+            {"correction_refusal", r.correction_refusal.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.correction_refusal)},
+            {"correction_reduction_median", num(r.correction_reduction)},
             {"meets_targets", r.failures.empty()},
             {"failed_targets", r.failures}};
 }
@@ -123,20 +159,23 @@ void print_row(const SuiteRow& r) {
               << (fixed(r.rotation_median_deg, 2) + "/" + fixed(r.rotation_p95_deg, 2)) << std::setw(9)
               << (fixed(r.lost_frames, 0) + "/" + fixed(r.recoveries, 0)) << std::setw(6) << r.wrong_but_tracking
               << std::setw(12) << (fixed(r.latency_median_ms, 1) + "/" + fixed(r.latency_p99_ms, 1)) << "  "
-              << (r.failures.empty() ? "ok" : "FAIL") << (r.top_reason.empty() ? "" : "  (" + r.top_reason + ")") << "\n"
-              << std::flush;
+              << (r.failures.empty() ? "ok" : "FAIL") << (r.top_reason.empty() ? "" : "  (" + r.top_reason + ")") << "\n";
+    if (r.correction_refused_runs > 0)
+        std::cout << "    the depth correction was refused in " << r.correction_refused_runs << " of " << r.runs
+                  << " runs: " << r.correction_refusal << "\n";
+    std::cout << std::flush;
 }
 
 /// `runs` sessions of one scenario against a server holding `model`.
-std::vector<session::SessionReport> play(net::Server& server, const sim::Simulator& simulator, const PointCloud& model,
-                                         const std::shared_ptr<const CameraModel>& camera, int runs) {
-    std::vector<session::SessionReport> reports;
+std::vector<SuiteRun> play(net::Server& server, const sim::Simulator& simulator, const PointCloud& model,
+                           const std::shared_ptr<const CameraModel>& camera, int runs) {
+    std::vector<SuiteRun> reports;
     for (int run = 0; run < runs; ++run) {
         net::SimulatedHeadsetOptions o;
         o.port = server.port();
         o.seed = 7 + static_cast<std::uint64_t>(run);
         const auto s = net::run_simulated_headset(simulator, model, *camera, camera, o);
-        reports.push_back(session::score_session(s.frames, s.context));
+        reports.push_back(run_of(s));
     }
     return reports;
 }
@@ -175,7 +214,8 @@ int run_session_suite(const SessionSuiteArgs& a) {
         server.stop();
     }
     std::cout << rows.size() - failed << " of " << rows.size() << " anatomy x scenario rows meet every target (registered "
-              << "within 1 s in every run, median <= 1.0 mm / 0.5 deg, no wrong-but-tracking pose); medians over " << a.runs
+              << "within 1 s in every run, median <= 1.0 mm / 0.5 deg, no wrong-but-tracking pose, the depth correction "
+              << "adopted); medians over " << a.runs
               << " runs\n";
     for (const auto& [name, why] : skipped) std::cout << "skipped " << name << ": " << why << "\n";
     if (!a.json.empty()) {

@@ -58,6 +58,11 @@ void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t row
         EXPECT_LE(r["first_tracking_s_max"].get<double>(), 1.0) << name;
         ASSERT_FALSE(r["translation_median_mm"].is_null()) << name;
         EXPECT_EQ(r["wrong_but_tracking_max"], 0) << name;
+        // Every row on the correction its tool points fitted (a refused one hid behind the
+        // figures of the stage experiment for days).
+        EXPECT_EQ(r["correction_refused_runs"], 0) << name << ": " << r["correction_refusal"];
+        ASSERT_FALSE(r["correction_reduction_median"].is_null()) << name;
+        EXPECT_GT(r["correction_reduction_median"].get<double>(), 0.0) << name;
         if (const auto gap = kGaps.find(name); gap != kGaps.end()) {
             EXPECT_LE(r["translation_median_mm"].get<double>(), gap->second.mm) << name;
             EXPECT_LE(r["rotation_median_deg"].get<double>(), gap->second.deg) << name;
