@@ -54,7 +54,7 @@ SuiteRun run_of(const net::SimulatedSession& s) {
         const auto j = nlohmann::json::parse(text, nullptr, false);
         if (!j.is_object()) continue;
         const std::string event = j.value("event", "");
-        if (event == "correction_applied") run.correction_reduction = j.value("reduction", NAN), run.correction_failed.reset();
+        if (event == "correction_applied") run.correction_reduction = j.value("reduction", std::nan("")), run.correction_failed.reset();
         if (event == "correction_failed") run.correction_failed = j.value("message", std::string("refused")), run.correction_reduction.reset();
     }
     return run;
