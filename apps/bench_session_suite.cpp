@@ -51,7 +51,7 @@ struct SuiteRun {
 SuiteRun run_of(const net::SimulatedSession& s) {
     SuiteRun run{session::score_session(s.frames, s.context), std::nullopt, std::nullopt};
     for (const auto& text : s.status) {
-        const auto j = nlohmann::json::parse(text, nullptr, false);
+        const auto j = parse_json_or_discarded(text);
         if (!j.is_object()) continue;
         const std::string event = j.value("event", "");
         if (event == "correction_applied") run.correction_reduction = j.value("reduction", std::nan("")), run.correction_failed.reset();
