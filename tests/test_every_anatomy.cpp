@@ -31,20 +31,22 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 }
 
 /// Rows whose accuracy targets (1.0 mm, 0.5 deg) do not hold yet on the realistic sensor
-/// model: reported in docs/benchmarks.md ("Every anatomy"), held here to what they measured
-/// before the correction's surface map (+30 %) so they cannot get worse unseen; the map
-/// (docs/tracking.md) brought most of them well inside, none beyond. Registration, no
-/// wrong-but-tracking pose and the 1 s hold for all.
+/// model: reported in docs/benchmarks.md ("Every anatomy"), each held to the tighter of what
+/// it measured before the correction's surface map and with the map's first version (+30 %),
+/// so none can get worse unseen. Two rows are looser than with that first version, since the
+/// map left out grazing pairs (which turned the CT spine 1.4 deg): the skull's rotation (0.38
+/// then, 0.80 deg now) and the vertebra's translation (under 0.8 then, 1.01 mm now) — held at
+/// their values before the map. Registration, no wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };
 const std::map<std::string, Gap> kGaps = {
     {"face_ct.ply / static", {1.0, 0.7}},
     {"skull_ct.ply / static", {1.0, 1.3}},
-    {"spine_lumbar_L1-L5_ct3mm.ply / static", {1.8, 1.3}},
-    {"spine_lumbar_L1-L5_vhm.ply / static", {1.2, 0.85}},
-    {"tibia_left_vhf.ply / static", {1.7, 1.0}},
-    {"tibia_left_vhf.ply / moving", {1.1, 1.0}},
+    {"spine_lumbar_L1-L5_ct3mm.ply / static", {1.15, 1.3}},
+    {"spine_lumbar_L1-L5_vhm.ply / static", {1.15, 0.7}},
+    {"tibia_left_vhf.ply / static", {0.85, 1.0}},
+    {"tibia_left_vhf.ply / moving", {0.8, 0.95}},
     {"vertebra_L3_vhm.ply / static", {1.3, 2.3}},
 };
 
