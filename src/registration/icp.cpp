@@ -231,6 +231,12 @@ IcpParams tracking_params(IcpMethod m) {
     IcpParams p = params_for(m);
     p.max_pair_distance_mm = 10.0;
     p.max_normal_angle_deg = 60.0;
+    // The Welsch kernel's last ν no finer than the sensor's own scatter (AHAT: noise plus a
+    // range bias that varies across the surface, a few mm together): below it the kernel
+    // keeps only the pairs whose errors happen to be small, a subset chosen by the bias
+    // itself, and a long bone's roll or a vertebra's tilt follows that subset
+    // (docs/benchmarks.md, "Every anatomy", 2026-12-24).
+    p.nu_floor_min_mm = 2.5;
     p.max_iterations = 30;
     p.convergence_mm = 0.01;  // a tenth of the AHAT noise floor's effect on the pose
     p.max_source_points = 2500;  // more adds cost, not accuracy (error ~ σ/√n is far below σ)
