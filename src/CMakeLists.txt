@@ -79,6 +79,7 @@ add_library(easyreg_registration STATIC
   registration/icp_quality.cpp
   registration/incidence_correction.cpp
   registration/surface_bias.cpp
+  registration/silhouette_support.cpp
   registration/nearest_grid.cpp
   registration/nearest_neighbors.cpp
   registration/sparse_icp.cpp

@@ -9,6 +9,7 @@ add_executable(easyreg_tests
   test_frame_cloud.cpp
   test_model_box_crop.cpp
   test_surface_bias.cpp
+  test_silhouette_support.cpp
   test_igtl.cpp
   test_global_registration.cpp
   test_hl2ss.cpp

@@ -33,21 +33,24 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 /// Rows whose accuracy targets (1.0 mm, 0.5 deg) do not hold yet on the realistic sensor
 /// model: reported in docs/benchmarks.md ("Every anatomy"), each held to the tighter of what
 /// it measured before the correction's surface map and with the map's first version (+30 %),
-/// so none can get worse unseen. Two rows are looser than with that first version, since the
-/// map left out grazing pairs (which turned the CT spine 1.4 deg): the skull's rotation (0.38
-/// then, 0.80 deg now) and the vertebra's translation (under 0.8 then, 1.01 mm now) — held at
-/// their values before the map. Registration, no wrong-but-tracking pose and the 1 s hold for all.
+/// so none can get worse unseen. The skull's rotation (0.38 with that first version, 0.80 deg
+/// now) is looser, since the map left out grazing pairs (which turned the CT spine 1.4 deg).
+/// The CT spine, the lumbar spine, the vertebra and the tibia at rest are held to what they
+/// measured once tracking's Welsch kernel kept ν above 2.5 mm (2026-12-24, +30 %); the tibia
+/// from 800 mm, which registers since the inlier gate's silhouette chance, likewise.
+/// Registration, no wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };
 const std::map<std::string, Gap> kGaps = {
     {"face_ct.ply / static", {1.0, 0.7}},
     {"skull_ct.ply / static", {1.0, 1.3}},
-    {"spine_lumbar_L1-L5_ct3mm.ply / static", {1.15, 1.3}},
-    {"spine_lumbar_L1-L5_vhm.ply / static", {1.15, 0.7}},
-    {"tibia_left_vhf.ply / static", {0.85, 1.0}},
+    {"spine_lumbar_L1-L5_ct3mm.ply / static", {0.38, 0.68}},
+    {"spine_lumbar_L1-L5_vhm.ply / static", {1.04, 0.61}},
+    {"tibia_left_vhf.ply / static", {0.71, 0.87}},
     {"tibia_left_vhf.ply / moving", {0.8, 0.95}},
-    {"vertebra_L3_vhm.ply / static", {1.3, 2.3}},
+    {"tibia_left_vhf.ply / distant", {1.5, 1.2}},
+    {"vertebra_L3_vhm.ply / static", {1.03, 1.05}},
 };
 
 void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t rows, const std::string& out) {
@@ -100,6 +103,18 @@ TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
     // exit code must say which side this run fell on.
     ASSERT_EQ(j["rows"].size(), 1u);
     EXPECT_EQ(code, j["rows"][0]["meets_targets"].get<bool>() ? 0 : 1) << out;
+}
+
+TEST(EveryAnatomy, TheLongBoneRegistersFromEightHundredMillimetres) {
+    // Its right poses scored 0.26-0.31 of the model box's points (the rest of the box is
+    // table) against the gate's 0.3: every registration was refused as few_inliers, until the
+    // gate also looked at the model's silhouette.
+    int code = -1;
+    std::string out;
+    const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "distant", code, out);
+    expect_every_row_meets_the_targets(j, 1, out);
+    ASSERT_EQ(j["rows"].size(), 1u);
+    EXPECT_EQ(j["rows"][0]["lost_frames"].get<double>(), 0.0) << out;  // measured 0 of 90
 }
 
 TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {

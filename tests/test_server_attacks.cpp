@@ -357,6 +357,7 @@ TEST(ServerAttacks, NonsenseConfigurationValuesAreRefusedByName) {
     // Gate values that would switch the quality gate off.
     EXPECT_NE(config_error(R"({"gate": {"max_rmse_mm": 1e9}})").find("gate.max_rmse_mm"), std::string::npos);
     EXPECT_NE(config_error(R"({"gate": {"min_inlier_fraction": 0}})").find("gate.min_inlier_fraction"), std::string::npos);
+    EXPECT_NE(config_error(R"({"gate": {"min_silhouette_fraction": 0.1}})").find("gate.min_silhouette_fraction"), std::string::npos);
     EXPECT_NE(config_error(R"({"gate": {"min_scene_points": 0}})").find("gate.min_scene_points"), std::string::npos);
     EXPECT_NE(config_error(R"({"gate": {"max_speed_mm_s": 1e12}})").find("gate.max_speed_mm_s"), std::string::npos);
     EXPECT_NE(config_error(R"({"pipeline": {"tracking_pixel_stride": 0}})").find("pipeline.tracking_pixel_stride"),

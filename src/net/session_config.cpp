@@ -46,6 +46,7 @@ void read_gate(StrictObject g, QualityGateParams& q) {
     g.optional("min_scene_points", q.min_scene_points, 30, 100000);
     g.optional("max_rmse_mm", q.max_rmse_mm, 0.1, 10.0);
     g.optional("min_inlier_fraction", q.min_inlier_fraction, 0.05, 1.0);
+    g.optional("min_silhouette_fraction", q.min_silhouette_fraction, 0.3, 1.0);
     g.optional("min_support_ratio", q.min_support_ratio, 0.05, 1.0);
     g.optional("reject_ill_conditioned", q.reject_ill_conditioned);
     g.optional("max_speed_mm_s", q.max_speed_mm_s, 1.0, 2000.0);

@@ -154,6 +154,15 @@ std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const 
     return registration_pose_;
 }
 
+bool TrackingPipeline::explains_enough(double box_fraction, const PointCloud& scene, const Pose& T_camera_model) const {
+    if (box_fraction >= params_.gate.min_inlier_fraction) return true;
+    SilhouetteSupportParams sp;
+    sp.inlier_mm = tracking_params(params_.tracking_method).inlier_distance_mm;
+    sp.box_margin_mm = params_.box_margin_mm;
+    return silhouette_support(*model_target_, model_box_, scene, T_camera_model, sp).fraction() >=
+           params_.gate.min_silhouette_fraction;
+}
+
 bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
                                   StepKind kind) {
     const bool handover = kind == StepKind::handover;
@@ -170,7 +179,7 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     out.T_camera_model = r.T_camera_model;
     const double support = r.inlier_fraction * static_cast<double>(cropped.size());
     const PoseReason why = r.rmse_mm > g.max_rmse_mm                                ? PoseReason::high_rmse
-                           : r.inlier_fraction < g.min_inlier_fraction               ? PoseReason::few_inliers
+                           : !explains_enough(r.inlier_fraction, scene, r.T_camera_model) ? PoseReason::few_inliers
                            : (g.reject_ill_conditioned && r.ill_conditioned)          ? PoseReason::ill_conditioned
                            : !handover && support < g.min_support_ratio * registration_support_ ? PoseReason::low_support
                                                                                        : PoseReason::none;
@@ -272,7 +281,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     out.T_camera_model = r.T_camera_model;  // what a refusal's picture shows, with its figures
     out.rmse_mm = r.rmse_mm;
     out.inlier_fraction = r.inlier_fraction;
-    if (r.rmse_mm > params_.max_registration_rmse_mm || r.inlier_fraction < params_.gate.min_inlier_fraction ||
+    if (r.rmse_mm > params_.max_registration_rmse_mm || !explains_enough(r.inlier_fraction, scene, r.T_camera_model) ||
         r.ill_conditioned)
         return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned

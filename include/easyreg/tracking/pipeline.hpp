@@ -15,6 +15,7 @@
 #include "easyreg/core/frame_cloud.hpp"
 #include "easyreg/registration/global_registration.hpp"
 #include "easyreg/registration/icp.hpp"
+#include "easyreg/registration/silhouette_support.hpp"
 #include "easyreg/registration/surface_bias.hpp"
 #include "easyreg/core/roi.hpp"
 #include "easyreg/tracking/tracking_state.hpp"
@@ -28,6 +29,12 @@ struct QualityGateParams {
     /// Of the box's scene points, the share that lands on the model. Low on purpose: the box
     /// also holds the table the anatomy lies on; occlusion is low_support's job.
     double min_inlier_fraction = 0.3;
+    /// A pose under min_inlier_fraction still passes when this share of the scene points inside
+    /// the model's silhouette lands on it (silhouette_support.hpp): a long bone lying on the
+    /// table fills little of its own axis-aligned box, so its right poses score near 0.3 on
+    /// the box (the tibia never registered from 800 mm) but well above this on the silhouette,
+    /// while a spine slid along itself by a vertebra or two stays below it.
+    double min_silhouette_fraction = 0.66;
     /// Inliers (scene points on the model) relative to the registration frame's: a hand over
     /// the anatomy keeps the fraction high on what is left but this count falls.
     double min_support_ratio = 0.3;
@@ -182,6 +189,9 @@ private:
     bool track_from(const PointCloud& scene, const Pose& start, const Frame& frame, FrameResult& out,
                     StepKind kind = StepKind::normal);
     [[nodiscard]] std::optional<Pose> predicted_start(const Frame& frame) const;
+    /// The inlier gate: the box's share, or else the silhouette's (QualityGateParams). `scene`
+    /// is what the camera sees around the model before the box crop.
+    [[nodiscard]] bool explains_enough(double box_fraction, const PointCloud& scene, const Pose& T_camera_model) const;
     void accept(const Frame& frame, FrameResult& out);
     void map_residuals_onto_model(const Frame& frame, const Pose& T_camera_model);
     [[nodiscard]] std::optional<Pose> T_world_camera(const Frame& frame) const;
