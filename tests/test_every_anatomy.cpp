@@ -94,27 +94,34 @@ TEST(EveryAnatomy, RegistersAndTracksThroughTheServedPath) {
     ASSERT_EQ(j["skipped"].size(), 1u) << out;
 }
 
-TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
+/// The tibia through one suite scenario, its one row checked against the targets or its gap.
+struct TibiaRun {
+    nlohmann::json row;
     int code = -1;
     std::string out;
-    const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "moving", code, out);
-    expect_every_row_meets_the_targets(j, 1, out);
-    // Its rotation sits near the target (0.42-0.70 deg over runs since the surface map): the
-    // exit code must say which side this run fell on.
-    ASSERT_EQ(j["rows"].size(), 1u);
-    EXPECT_EQ(code, j["rows"][0]["meets_targets"].get<bool>() ? 0 : 1) << out;
+};
+TibiaRun tibia_through(const std::string& scenario) {
+    TibiaRun t;
+    const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", scenario, t.code, t.out);
+    expect_every_row_meets_the_targets(j, 1, t.out);
+    if (j.contains("rows") && j["rows"].size() == 1) t.row = j["rows"][0];
+    return t;
+}
+
+TEST(EveryAnatomy, TheLongBoneTracksWhileItMoves) {
+    const TibiaRun t = tibia_through("moving");
+    ASSERT_FALSE(t.row.is_null()) << t.out;
+    // The exit code must say which side of the targets this run fell on.
+    EXPECT_EQ(t.code, t.row["meets_targets"].get<bool>() ? 0 : 1) << t.out;
 }
 
 TEST(EveryAnatomy, TheLongBoneRegistersFromEightHundredMillimetres) {
     // Its right poses scored 0.26-0.31 of the model box's points (the rest of the box is
     // table) against the gate's 0.3: every registration was refused as few_inliers, until the
     // gate also looked at the model's silhouette.
-    int code = -1;
-    std::string out;
-    const auto j = suite("'" + test::shared_data("tibia_left_vhf.ply").string() + "'", "distant", code, out);
-    expect_every_row_meets_the_targets(j, 1, out);
-    ASSERT_EQ(j["rows"].size(), 1u);
-    EXPECT_EQ(j["rows"][0]["lost_frames"].get<double>(), 0.0) << out;  // measured 0 of 90
+    const TibiaRun t = tibia_through("distant");
+    ASSERT_FALSE(t.row.is_null()) << t.out;
+    EXPECT_EQ(t.row["lost_frames"].get<double>(), 0.0) << t.out;  // measured 0 of 90
 }
 
 TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
