@@ -32,7 +32,6 @@ add_executable(easyreg_tests
   test_session.cpp
   test_viewers.cpp
   test_overlay.cpp
-  test_every_anatomy.cpp
   test_stage.cpp
   test_hostile_inputs.cpp)
 target_link_libraries(easyreg_tests PRIVATE easyreg_openigtlink_lib easyreg_core easyreg_io easyreg_sim easyreg_registration easyreg_bench easyreg_calibration easyreg_tracking easyreg_net easyreg_igtl easyreg_sim_headset easyreg_protocol easyreg_view
@@ -62,6 +61,19 @@ target_compile_definitions(easyreg_load_tests PRIVATE
   EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"
   EASYREG_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 gtest_discover_tests(easyreg_load_tests DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+
+# The served-path accuracy suite plays sessions in real time against the 1 s registration
+# target, so it runs alone too: beside another test the tibia from 800 mm, which needs a few
+# registration attempts, measured its first TRACKING at 1.13 s (0.15 s alone).
+add_executable(easyreg_served_tests test_every_anatomy.cpp)
+target_link_libraries(easyreg_served_tests PRIVATE easyreg_core easyreg_io easyreg_sim easyreg_tracking easyreg_net
+  easyreg_sim_headset easyreg_protocol nlohmann_json::nlohmann_json GTest::gtest_main)
+target_compile_definitions(easyreg_served_tests PRIVATE
+  EASYREG_SHARED_DATA_DIR="${EASYREG_SHARED_DATA_DIR}"
+  EASYREG_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  EASYREG_BINARY="$<TARGET_FILE:easyreg>")
+add_dependencies(easyreg_served_tests easyreg)
+gtest_discover_tests(easyreg_served_tests DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
 
 # Every library links what it uses (not only what every executable happens to link).
 find_package(Python3 COMPONENTS Interpreter)
