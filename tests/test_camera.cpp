@@ -238,5 +238,22 @@ TEST(Fisheye, YamlAndEcamRoundTrip) {
     }
 }
 
+TEST(CameraYaml, AMatrixClaimingMoreThanItHoldsIsRefusedBeforeAnyAllocation) {
+    // The fuzzer's find: OpenCV sized a 48 GB matrix from a claimed `rows` before reading the
+    // data; the shape must be one the node holds.
+    test::TempDir dir;
+    for (const char* rows : {"3000000000", "$3", "4"}) {
+        std::ofstream(dir / "big.yaml") << "%YAML:1.0\n---\nimage_width: 64\nimage_height: 48\ncamera_model: pinhole\n"
+                                           "camera_matrix: !!opencv-matrix\n   rows: " << rows << "\n   cols: 3\n   dt: d\n"
+                                           "   data: [ 50., 0., 32., 0., 50., 24., 0., 0., 1. ]\n";
+        try {
+            (void)load_camera(dir / "big.yaml");
+            ADD_FAILURE() << "rows " << rows << " accepted";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("camera_matrix claims"), std::string::npos) << e.what();
+        }
+    }
+}
+
 }  // namespace
 }  // namespace easyreg

@@ -60,6 +60,25 @@ void write_camera_yaml(const std::filesystem::path& path, const char* model, con
     write_file_atomically(path, [&](std::ostream& os) { os << text; });
 }
 
+/// A matrix node, read only once the shape it claims is one it holds: OpenCV sizes the
+/// allocation from rows x cols before it reads the data (a fuzzed `rows` asked for 48 GB).
+cv::Mat read_matrix(const cv::FileNode& node, const std::filesystem::path& path, const char* key) {
+    cv::Mat m;
+    if (node.empty() || node.isNone()) return m;
+    if (node.isMap()) {
+        constexpr int kMaxSide = 16;  // a camera matrix or a distortion vector
+        const int rows = static_cast<int>(node["rows"]), cols = static_cast<int>(node["cols"]);
+        const cv::FileNode data = node["data"];
+        const std::size_t held = data.isSeq() ? data.size() : 0;
+        if (rows <= 0 || cols <= 0 || rows > kMaxSide || cols > kMaxSide ||
+            held != static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols))
+            throw InputError(path.string() + ": " + key + " claims " + std::to_string(rows) + " x " +
+                             std::to_string(cols) + " and holds " + std::to_string(held) + " values");
+    }
+    node >> m;
+    return m;
+}
+
 }  // namespace
 
 void save_camera_yaml(const std::filesystem::path& path, const PinholeIntrinsics& c,
@@ -78,8 +97,8 @@ PinholeIntrinsics read_camera_yaml(const std::filesystem::path& path) {
     try {
         cv::Mat K, d;
         std::string model;
-        fs["camera_matrix"] >> K;
-        fs["distortion_coefficients"] >> d;
+        K = read_matrix(fs["camera_matrix"], path, "camera_matrix");
+        d = read_matrix(fs["distortion_coefficients"], path, "distortion_coefficients");
         fs["image_width"] >> c.width;
         fs["image_height"] >> c.height;
         fs["camera_model"] >> model;
@@ -117,8 +136,8 @@ std::unique_ptr<CameraModel> read_camera_model_yaml(const std::filesystem::path&
         if (model != "fisheye") return std::make_unique<PinholeCamera>(read_camera_yaml(path));
         cv::Mat K, d;
         FisheyeIntrinsics c;
-        fs["camera_matrix"] >> K;
-        fs["distortion_coefficients"] >> d;
+        K = read_matrix(fs["camera_matrix"], path, "camera_matrix");
+        d = read_matrix(fs["distortion_coefficients"], path, "distortion_coefficients");
         fs["image_width"] >> c.width;
         fs["image_height"] >> c.height;
         if (K.rows != 3 || K.cols != 3 || c.width <= 0 || c.height <= 0)
