@@ -6,6 +6,7 @@
 #include <optional>
 #include <vector>
 
+#include "easyreg/core/model_box_crop.hpp"
 #include "easyreg/registration/icp.hpp"
 
 namespace easyreg {
@@ -97,8 +98,6 @@ SilhouetteSupport silhouette_support(const IcpTarget& model, const Aabb& model_b
     const double depth = depth_sum / static_cast<double>(pts.size());
     const SilhouetteGrid grid(model_camera, params.cell_spacings * model.spacing_mm() / depth);
     const Pose T_model_camera = T_camera_model.inverse();
-    const Vec3 lo = model_box.min - Vec3::Constant(params.box_margin_mm);
-    const Vec3 hi = model_box.max + Vec3::Constant(params.box_margin_mm);
     // On the surface, not on a sample: between samples a spacing apart the nearest one can be
     // further than the tolerance (the skull's ~5 mm spacing) while the surface is not.
     const double reach = params.inlier_mm + model.spacing_mm();
@@ -106,21 +105,17 @@ SilhouetteSupport silhouette_support(const IcpTarget& model, const Aabb& model_b
         const auto front = grid.front_depth(p);
         if (!front) continue;
         const Vec3 m = T_model_camera * p;
-        const bool in_box = (m.array() >= lo.array()).all() && (m.array() <= hi.array()).all();
-        if (!in_box) {
+        if (!inside_model_box(m, model_box, params.box_margin_mm)) {
             if (p.z() < *front) continue;  // in front of the model beyond its box: an occluder
             ++out.covered;                 // seen through where the model should be
             continue;
         }
         ++out.covered;
         const auto hit = model.neighbors().nearest(m);
-        bool on = false;
-        if (hit.index >= 0 && hit.distance_sq_mm2 <= reach * reach) {
-            const auto i = static_cast<std::size_t>(hit.index);
-            const Vec3 d = m - pts[i];
-            on = (normals.empty() ? d.norm() : std::abs(normals[i].dot(d))) <= params.inlier_mm;
-        }
-        out.on_model += on;
+        // An IcpTarget always has normals (PCA-estimated when the cloud came without).
+        if (hit.index < 0 || hit.distance_sq_mm2 > reach * reach) continue;
+        const auto i = static_cast<std::size_t>(hit.index);
+        out.on_model += std::abs(normals[i].dot(m - pts[i])) <= params.inlier_mm ? 1 : 0;
     }
     return out;
 }

@@ -10,6 +10,12 @@
 
 namespace easyreg {
 
+/// Whether `p_model` (model frame) lies inside `model_box` grown by `margin_mm` on every side.
+[[nodiscard]] inline bool inside_model_box(const Vec3& p_model, const Aabb& model_box, double margin_mm) {
+    return (p_model.array() >= model_box.min.array() - margin_mm).all() &&
+           (p_model.array() <= model_box.max.array() + margin_mm).all();
+}
+
 /// Scene points (camera frame) that fall inside `model_box` (model frame) grown by
 /// `margin_mm` on every side, with the model at `T_camera_model`. Normals are kept.
 [[nodiscard]] PointCloud crop_to_model_box(const PointCloud& scene_camera, const Aabb& model_box,
