@@ -11,6 +11,7 @@
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/sim/scenario.hpp"
+#include "easyreg/sim/sensor_model.hpp"
 #include "easyreg/sim/simulator.hpp"
 #include "easyreg/tracking/pipeline.hpp"
 #include "test_support.hpp"
@@ -372,6 +373,55 @@ TEST(Tracking, FrameTheCameraDoesNotFitWhileTrackingIsNotReportedTracking) {
     TrackingPipeline& p = fresh();
     start_tracking(p, shared().frames[0]);
     for (const Frame& f : frames_the_camera_does_not_fit()) expect_lost(p.process(f), PoseReason::no_camera);
+}
+
+/// Model points facing the camera at `f`, in its camera frame: what a tracked tool traces.
+std::vector<Vec3> traced_points(const sim::SimulatedFrame& f, int count) {
+    const PointCloud& m = shared().model;
+    std::vector<Vec3> facing;
+    for (std::size_t i = 0; i < m.size(); ++i) {
+        const Vec3 q = f.T_camera_model * m.points[i];
+        if ((f.T_camera_model.linear() * m.normals[i]).dot(-q.normalized()) > 0.5) facing.push_back(q);
+    }
+    std::vector<Vec3> picked;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(count); ++k) picked.push_back(facing[k * facing.size() / count]);
+    return picked;
+}
+
+// The correction's region is the sphere around the traced points (+20 mm) where they were
+// traced. Left there, an anatomy sliding out of it was corrected on one side only: on the
+// realistic sensor a moving tibia was tracked up to 10 degrees off about its axis (and a
+// vertebra past 5 mm) with the gate passing. Here skin reads 6 mm far (the classic sensor,
+// whose bias the correction removes whole) and the spine slides 90 mm along its length.
+TEST(Tracking, TheDepthCorrectionTravelsWithTheAnatomy) {
+    sim::Scenario sc = sim::make_scenario(shared().mesh);
+    sc.sensor = sim::sensor_preset("classic");
+    sc.anatomy_motion.path = {{0.0, Vec3::Zero(), Vec3::Zero()}, {0.2, Vec3::Zero(), Vec3::Zero()},
+                              {2.2, Vec3(90, 0, 0), Vec3::Zero()}};
+    const sim::Simulator simulator(shared().mesh, *shared().camera, sc);
+    TrackingPipeline& p = fresh();
+    const sim::SimulatedFrame first = simulator.render(0);
+    (void)p.fit_correction(first.frame, traced_points(first, 100), RegionFrame::camera);
+    const auto centre_at = [&](const Frame& f, const Pose& T_camera_model) {
+        return std::get<SphereRegion>(p.correction_at(f, T_camera_model)->region).center_mm;
+    };
+    start_tracking(p, first);
+    const Vec3 traced_centre_model = first.T_camera_model.inverse() * centre_at(first.frame, first.T_camera_model);
+    double worst_mm = 0, worst_deg = 0;
+    for (int k = 1; k < 2.4 * sc.fps; ++k) {
+        const sim::SimulatedFrame f = simulator.render(k);
+        const FrameResult r = p.process(f.frame);
+        ASSERT_TRUE(r.pose_valid) << "frame " << k << ": " << reason_name(r.reason);
+        const PoseError e = pose_error(r.T_camera_model, f.T_camera_model, shared().centre);
+        worst_mm = std::max(worst_mm, e.translation_mm);
+        worst_deg = std::max(worst_deg, e.rotation_deg);
+        // The region stays on the same part of the anatomy.
+        EXPECT_LT((r.T_camera_model.inverse() * centre_at(f.frame, r.T_camera_model) - traced_centre_model).norm(), 1e-6);
+    }
+    // Measured: 0.34 mm / 0.86 deg at worst; left where it was fitted, 2.3 mm / 2.6 deg.
+    EXPECT_LT(worst_mm, 1.0);
+    EXPECT_LT(worst_deg, 1.2);
+    p.set_correction(std::nullopt);
 }
 
 }  // namespace

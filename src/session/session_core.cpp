@@ -219,8 +219,10 @@ void SessionCore::finish_frame(const SessionFrame& out, bool processed) {
 void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint64_t connection) {
     check_ticks(frame, connection);
     fit_pending_tool_points(frame);  // before the frame, so it registers on the corrected surface
-    out.correction = pipeline_.correction();
     out.result = pipeline_.process(frame);
+    // Where the correction stood for this frame: its region moves with the anatomy.
+    out.correction = pipeline_.correction_at(
+        frame, out.result->pose_valid ? std::optional<Pose>(out.result->T_camera_model) : std::nullopt);
     out.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - out.received).count();
     const FrameResult& r = *out.result;
     {

@@ -142,10 +142,22 @@ public:
     /// A correction from elsewhere (a file): no tool points, so no surface map.
     void set_correction(std::optional<DepthCorrection> correction) {
         correction_ = std::move(correction);
+        correction_placement_ = {};
         surface_bias_mm_.clear();
         pending_residuals_.reset();
     }
+    /// The correction as set or fitted: its region in the camera frame of the frame it was
+    /// fitted on. Where it applies to a later frame: correction_at.
     [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
+    /// The correction with its region where it applies to `frame` with the model at
+    /// `T_camera_model` (nullopt: not known yet). Once a pose has placed the model after the
+    /// correction was set, the region moves with the anatomy: the tool traced the anatomy's
+    /// surface, and a region left where it was fitted cut a moving tibia in two, half corrected
+    /// (a steady 6 mm step across it, tracked as up to 10 degrees of roll; docs/tracking.md).
+    /// Before that, it stays where it was fitted (in the world when the frames carry the head
+    /// pose). With no pose, the last accepted one places it.
+    [[nodiscard]] std::optional<DepthCorrection> correction_at(const Frame& frame,
+                                                               const std::optional<Pose>& T_camera_model) const;
     /// Why the last fitted correction was refused; nullopt when it was adopted (or none was fitted).
     [[nodiscard]] const std::optional<std::string>& correction_refused() const { return correction_refused_; }
     [[nodiscard]] const Region& region() const { return region_; }
@@ -173,12 +185,16 @@ private:
         std::int64_t host_ticks;
     };
     [[nodiscard]] Pose T_camera_region(const Frame& frame) const;
+    /// The frame's points (camera frame, mm), not yet corrected: see corrected().
     [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only,
                                          const std::optional<PixelWindow>& window = std::nullopt) const;
+    /// `cloud` with the depth correction applied as it stands at `T_camera_model` (correction_at).
+    [[nodiscard]] PointCloud corrected(PointCloud cloud, const Frame& frame, const std::optional<Pose>& T_camera_model) const;
     /// The tracking scene: only the pixels that can see the model's box at `T_camera_model`.
     [[nodiscard]] PointCloud tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const;
     /// The scene with the correction's incidence term taken off against the model at a pose.
-    [[nodiscard]] PointCloud without_incidence_bias(PointCloud scene_camera, const Pose& T_camera_model) const;
+    [[nodiscard]] PointCloud without_incidence_bias(PointCloud scene_camera, const Frame& frame,
+                                                    const Pose& T_camera_model) const;
     void search(const Frame& frame, FrameResult& out);
     /// How a track step is judged: a normal frame; the handover from registration (no support
     /// to compare with yet, no time allowance); re-acquiring after a loss (no time allowance:
@@ -205,6 +221,12 @@ private:
     Region region_;
     RegionFrame region_frame_ = RegionFrame::camera;
     std::optional<DepthCorrection> correction_;
+    /// Where correction_'s region is held: in the world, while no pose has placed the model
+    /// since it was set (when its frame carried the head pose), then on the model.
+    struct CorrectionPlacement {
+        std::optional<Region> in_world, in_model;
+    } correction_placement_;
+    std::optional<Pose> last_accepted_pose_;  ///< T_camera_model of the last accepted frame
     std::optional<std::string> correction_refused_;
     /// The last fit's residuals, world frame when the frame had the head pose (else camera),
     /// waiting for a pose to map them onto the model; then the map, one value per model point.
