@@ -166,11 +166,17 @@ void print_row(const SuiteRow& r) {
     std::cout << std::flush;
 }
 
-/// `runs` sessions of one scenario against a server holding `model`.
-std::vector<SuiteRun> play(net::Server& server, const sim::Simulator& simulator, const PointCloud& model,
-                           const std::shared_ptr<const CameraModel>& camera, int runs) {
+/// `runs` sessions of one scenario against a server holding `model`. Each run draws the sensor
+/// afresh (seed: the scenario's + run; its noise, the bias field across the surface, the mixed
+/// pixels) as well as the user's tool points: with the sensor drawn once, every run had met the
+/// same bias field, and one draw of it had set a row's figures (docs/benchmarks.md).
+std::vector<SuiteRun> play(net::Server& server, const TriangleMesh& mesh, const sim::Scenario& scenario,
+                           const PointCloud& model, const std::shared_ptr<const CameraModel>& camera, int runs) {
     std::vector<SuiteRun> reports;
     for (int run = 0; run < runs; ++run) {
+        sim::Scenario drawn = scenario;
+        drawn.seed = scenario.seed + static_cast<std::uint64_t>(run);
+        const sim::Simulator simulator(mesh, *camera, drawn);
         net::SimulatedHeadsetOptions o;
         o.port = server.port();
         o.seed = 7 + static_cast<std::uint64_t>(run);
@@ -205,8 +211,7 @@ int run_session_suite(const SessionSuiteArgs& a) {
         for (const auto& name : names) {
             sim::NamedScenario ns = sim::suite_scenario(name, m.mesh);
             if (!a.sensor.empty()) ns.scenario.sensor = sim::sensor_preset(a.sensor);
-            const sim::Simulator simulator(m.mesh, *camera, ns.scenario);
-            const SuiteRow row = summarise(m.name, name, play(server, simulator, model, camera, a.runs));
+            const SuiteRow row = summarise(m.name, name, play(server, m.mesh, ns.scenario, model, camera, a.runs));
             print_row(row);
             rows.push_back(row_json(row));
             failed += row.failures.empty() ? 0 : 1;

@@ -279,7 +279,8 @@ void register_bench_session(CLI::App& bench) {
                                                       "one that leaves mid-message and 20 more at once");
     cmd->add_option("--meshes", args->meshes, "every anatomy in these folders or files through the served path over "
                                               "the scenario suite (static, moving, occlusion, distant, close): one "
-                                              "row each against the targets; exit 1 if a row misses one")
+                                              "row each against the targets, each run on a fresh draw of the "
+                                              "sensor; exit 1 if a row misses one")
         ->check(CLI::ExistingPath);
     cmd->add_option("--suite-scenarios", args->suite_scenarios, "with --meshes: only these suite scenarios")
         ->check(CLI::IsMember(sim::suite_scenario_names()));
