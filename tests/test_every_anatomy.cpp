@@ -19,11 +19,11 @@
 namespace easyreg {
 namespace {
 
-nlohmann::json suite(const std::string& meshes, const std::string& scenarios, int& code, std::string& out) {
+nlohmann::json suite(const std::string& meshes, const std::string& scenarios, int& code, std::string& out, int runs = 1) {
     test::TempDir dir;
     const auto json = dir / "suite.json";
     const test::CliRun r = test::run_cli("bench session --meshes " + meshes + " --suite-scenarios " + scenarios +
-                                         " --runs 1 --json " + test::quoted(json));
+                                         " --runs " + std::to_string(runs) + " --json " + test::quoted(json));
     code = r.code;
     out = r.out;
     std::ifstream in(json);
@@ -122,6 +122,23 @@ TEST(EveryAnatomy, TheLongBoneRegistersFromEightHundredMillimetres) {
     const TibiaRun t = tibia_through("distant");
     ASSERT_FALSE(t.row.is_null()) << t.out;
     EXPECT_EQ(t.row["lost_frames"].get<double>(), 0.0) << t.out;  // measured 0 of 90
+}
+
+// Run 2 draws the sensor afresh (seed 2). On that draw, while the correction's region stayed
+// where the tool points were traced, the moving vertebra slid out of it, was corrected on one
+// side only and tracked poses past 5 mm or 5 deg with every gate passing (in-process 19 frames;
+// served, 6 in the worst of three runs). The accuracy of this row is not yet the targets'
+// (docs/benchmarks.md); that no pose is wrong is.
+TEST(EveryAnatomy, TheMovingVertebraTracksNoWrongPoseOnASecondDrawOfTheSensor) {
+    int code = -1;
+    std::string out;
+    const auto j = suite("'" + test::shared_data("vertebra_L3_vhm.ply").string() + "'", "moving", code, out, 2);
+    ASSERT_TRUE(j.contains("rows")) << out;
+    ASSERT_EQ(j["rows"].size(), 1u) << out;
+    const auto& r = j["rows"][0];
+    EXPECT_EQ(r["registered_runs"], 2) << out;
+    EXPECT_EQ(r["correction_refused_runs"], 0) << out;
+    EXPECT_EQ(r["wrong_but_tracking_max"], 0) << out;
 }
 
 TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
