@@ -80,7 +80,7 @@ void RecordingSink::on_event(const SessionEvent& event, std::uint64_t) {
         std::size_t dropped = 0;
         while (pending_event_bytes_ > kMaxPendingEventBytes && pending_events_.size() > 1) {
             pending_event_bytes_ -= pending_events_.front().size();
-            pending_events_.erase(pending_events_.begin());
+            pending_events_.pop_front();
             ++dropped;
         }
         if (dropped > 0 && events_dropped_ == 0 && report_)

@@ -11,7 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <vector>
+#include <deque>
 
 #include "easyreg/io/recording.hpp"
 #include "easyreg/session/sink.hpp"
@@ -48,7 +48,7 @@ private:
     std::function<void(StatusEvent)> report_;
     std::unique_ptr<RecordingWriter> writer_;
     std::ofstream events_;
-    std::vector<std::string> pending_events_;
+    std::deque<std::string> pending_events_;  ///< oldest out first when over the bound
     std::size_t pending_event_bytes_ = 0;
     std::uint64_t events_dropped_ = 0;
     bool closed_ = false;
