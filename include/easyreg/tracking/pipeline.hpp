@@ -152,10 +152,9 @@ public:
     /// The correction with its region where it applies to `frame` with the model at
     /// `T_camera_model` (nullopt: not known yet). Once a pose has placed the model after the
     /// correction was set, the region moves with the anatomy: the tool traced the anatomy's
-    /// surface, and a region left where it was fitted cut a moving tibia in two, half corrected
-    /// (a steady 6 mm step across it, tracked as up to 10 degrees of roll; docs/tracking.md).
-    /// Before that, it stays where it was fitted (in the world when the frames carry the head
-    /// pose). With no pose, the last accepted one places it.
+    /// surface, and a region left where it was fitted corrects an anatomy sliding out of it on
+    /// one side only (docs/tracking.md). Before that, it stays where it was fitted (in the world
+    /// when the frames carry the head pose). With no pose, the last accepted one places it.
     [[nodiscard]] std::optional<DepthCorrection> correction_at(const Frame& frame,
                                                                const std::optional<Pose>& T_camera_model) const;
     /// Why the last fitted correction was refused; nullopt when it was adopted (or none was fitted).
