@@ -24,12 +24,14 @@ namespace {
 constexpr double kRegisteredWithinS = 1.0, kMaxMedianMm = 1.0, kMaxMedianDeg = 0.5;
 
 /// One anatomy × scenario over the runs: medians over the runs, except `registered_runs`,
-/// `first_tracking_s` (the slowest run) and `wrong_but_tracking` (the worst run).
+/// `first_tracking_s` (the slowest run), `wrong_but_tracking` and the `_worst_run` medians
+/// (the worst run: each run draws the sensor afresh, and a median over draws hides a bad one).
 struct SuiteRow {
     std::string mesh, scenario;
     int runs = 0, registered_runs = 0;
     double first_tracking_s = NAN;
     double translation_median_mm = NAN, translation_p95_mm = NAN, rotation_median_deg = NAN, rotation_p95_deg = NAN;
+    double translation_median_mm_worst_run = NAN, rotation_median_deg_worst_run = NAN;
     double lost_frames = NAN, recoveries = NAN, latency_median_ms = NAN, latency_p99_ms = NAN;
     std::size_t wrong_but_tracking = 0;
     std::string top_reason;  ///< the commonest not-tracking reason over the runs, with its count
@@ -61,6 +63,14 @@ SuiteRun run_of(const net::SimulatedSession& s) {
 }
 
 double value_or_nan(const std::optional<double>& v) { return v ? *v : NAN; }
+
+/// The largest finite value; NaN when none is (no run tracked).
+double worst_of(const std::vector<double>& v) {
+    double worst = NAN;
+    for (double x : v)
+        if (std::isfinite(x) && !(x <= worst)) worst = x;
+    return worst;
+}
 
 double median_of(const std::vector<double>& v) {
     std::vector<double> finite;
@@ -100,6 +110,8 @@ SuiteRow summarise(const std::string& mesh, const std::string& scenario, const s
     row.translation_p95_mm = median_of(tp);
     row.rotation_median_deg = median_of(rm);
     row.rotation_p95_deg = median_of(rp);
+    row.translation_median_mm_worst_run = worst_of(tm);
+    row.rotation_median_deg_worst_run = worst_of(rm);
     row.lost_frames = median(lost);
     row.recoveries = median(rec);
     row.latency_median_ms = median_of(lm);
@@ -131,6 +143,8 @@ nlohmann::json row_json(const SuiteRow& r) {
             {"translation_p95_mm", num(r.translation_p95_mm)},
             {"rotation_median_deg", num(r.rotation_median_deg)},
             {"rotation_p95_deg", num(r.rotation_p95_deg)},
+            {"translation_median_mm_worst_run", num(r.translation_median_mm_worst_run)},
+            {"rotation_median_deg_worst_run", num(r.rotation_median_deg_worst_run)},
             {"lost_frames", num(r.lost_frames)},
             {"recoveries", num(r.recoveries)},
             {"wrong_but_tracking_max", r.wrong_but_tracking},
@@ -156,7 +170,8 @@ void print_row(const SuiteRow& r) {
               << (std::to_string(r.registered_runs) + "/" + std::to_string(r.runs)) << std::setw(7)
               << fixed(r.first_tracking_s, 2) << std::setw(13)
               << (fixed(r.translation_median_mm, 3) + "/" + fixed(r.translation_p95_mm, 2)) << std::setw(12)
-              << (fixed(r.rotation_median_deg, 2) + "/" + fixed(r.rotation_p95_deg, 2)) << std::setw(9)
+              << (fixed(r.rotation_median_deg, 2) + "/" + fixed(r.rotation_p95_deg, 2)) << std::setw(13)
+              << (fixed(r.translation_median_mm_worst_run, 2) + "/" + fixed(r.rotation_median_deg_worst_run, 2)) << std::setw(9)
               << (fixed(r.lost_frames, 0) + "/" + fixed(r.recoveries, 0)) << std::setw(6) << r.wrong_but_tracking
               << std::setw(12) << (fixed(r.latency_median_ms, 1) + "/" + fixed(r.latency_p99_ms, 1)) << "  "
               << (r.failures.empty() ? "ok" : "FAIL") << (r.top_reason.empty() ? "" : "  (" + r.top_reason + ")") << "\n";
@@ -196,7 +211,7 @@ int run_session_suite(const SessionSuiteArgs& a) {
     spdlog::set_level(spdlog::level::warn);  // the server's status lines would drown the table
     std::cout << std::left << std::setw(30) << "anatomy" << std::setw(10) << "scenario" << std::right << std::setw(4)
               << "reg" << std::setw(7) << "1st s" << std::setw(13) << "mm med/p95" << std::setw(12) << "deg med/p95"
-              << std::setw(9) << "lost/rec" << std::setw(6) << "wrong" << std::setw(12) << "lat ms" << "\n";
+              << std::setw(13) << "worst mm/deg" << std::setw(9) << "lost/rec" << std::setw(6) << "wrong" << std::setw(12) << "lat ms" << "\n";
     nlohmann::json rows = nlohmann::json::array();
     int failed = 0;
     for (const auto& m : meshes) {

@@ -139,6 +139,10 @@ TEST(EveryAnatomy, TheMovingVertebraTracksNoWrongPoseOnASecondDrawOfTheSensor) {
     EXPECT_EQ(r["registered_runs"], 2) << out;
     EXPECT_EQ(r["correction_refused_runs"], 0) << out;
     EXPECT_EQ(r["wrong_but_tracking_max"], 0) << out;
+    // The worse draw's median is reported beside the median over the draws.
+    ASSERT_FALSE(r["rotation_median_deg_worst_run"].is_null()) << out;
+    EXPECT_GE(r["rotation_median_deg_worst_run"].get<double>(), r["rotation_median_deg"].get<double>()) << out;
+    EXPECT_GE(r["translation_median_mm_worst_run"].get<double>(), r["translation_median_mm"].get<double>()) << out;
 }
 
 TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
