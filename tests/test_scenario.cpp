@@ -53,6 +53,16 @@ TEST(ScenarioJson, RefusesTyposAndNonsenseByName) {
     EXPECT_NE(error_of("{not json").find("JSON"), std::string::npos);
 }
 
+// A fuzzer finding: "frames" as a number no int holds was cast regardless (undefined).
+TEST(ScenarioJson, IntegersMustBeIntegersTheirFieldHolds) {
+    EXPECT_NE(error_of(R"({"frames": 7777777000000000000000000000000040992764608243447777777777})").find("scenario.frames"),
+              std::string::npos);
+    EXPECT_NE(error_of(R"({"frames": 3000000000})").find("integer"), std::string::npos);
+    EXPECT_NE(error_of(R"({"frames": 2.5})").find("integer"), std::string::npos);
+    EXPECT_NE(error_of(R"({"seed": -1})").find("scenario.seed"), std::string::npos);
+    EXPECT_EQ(error_of(R"({"frames": 90, "seed": 18446744073709551615})"), "");
+}
+
 TEST(Scenario, HeadMotionMovesTheCameraNotTheAnatomy) {
     auto s = sim::make_scenario(test::square_mesh(50));
     s.head_motion.sway_amplitude_mm = Vec3(0, 0, 10);
