@@ -402,11 +402,11 @@ TEST(Tracking, TheDepthCorrectionTravelsWithTheAnatomy) {
     TrackingPipeline& p = fresh();
     const sim::SimulatedFrame first = simulator.render(0);
     (void)p.fit_correction(first.frame, traced_points(first, 100), RegionFrame::camera);
-    const auto centre_at = [&](const Frame& f, const Pose& T_camera_model) {
-        return std::get<SphereRegion>(p.correction_at(f, T_camera_model)->region).center_mm;
+    const auto centre_at = [&](const Pose& T_camera_model) {
+        return std::get<SphereRegion>(p.correction_at(T_camera_model)->region).center_mm;
     };
     start_tracking(p, first);
-    const Vec3 traced_centre_model = first.T_camera_model.inverse() * centre_at(first.frame, first.T_camera_model);
+    const Vec3 traced_centre_model = first.T_camera_model.inverse() * centre_at(first.T_camera_model);
     double worst_mm = 0, worst_deg = 0;
     for (int k = 1; k < 2.4 * sc.fps; ++k) {
         const sim::SimulatedFrame f = simulator.render(k);
@@ -416,7 +416,7 @@ TEST(Tracking, TheDepthCorrectionTravelsWithTheAnatomy) {
         worst_mm = std::max(worst_mm, e.translation_mm);
         worst_deg = std::max(worst_deg, e.rotation_deg);
         // The region stays on the same part of the anatomy.
-        EXPECT_LT((r.T_camera_model.inverse() * centre_at(f.frame, r.T_camera_model) - traced_centre_model).norm(), 1e-6);
+        EXPECT_LT((r.T_camera_model.inverse() * centre_at(r.T_camera_model) - traced_centre_model).norm(), 1e-6);
     }
     // Measured: 0.34 mm / 0.86 deg at worst; left where it was fitted, 2.3 mm / 2.6 deg.
     EXPECT_LT(worst_mm, 1.0);

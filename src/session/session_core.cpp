@@ -221,8 +221,8 @@ void SessionCore::run_pipeline(SessionFrame& out, const Frame& frame, std::uint6
     fit_pending_tool_points(frame);  // before the frame, so it registers on the corrected surface
     out.result = pipeline_.process(frame);
     // Where the correction stood for this frame: its region moves with the anatomy.
-    out.correction = pipeline_.correction_at(
-        frame, out.result->pose_valid ? std::optional<Pose>(out.result->T_camera_model) : std::nullopt);
+    out.correction =
+        pipeline_.correction_at(out.result->pose_valid ? std::optional<Pose>(out.result->T_camera_model) : std::nullopt);
     out.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - out.received).count();
     const FrameResult& r = *out.result;
     {

@@ -103,21 +103,16 @@ Pose TrackingPipeline::T_camera_region(const Frame& frame) const {
     return Pose::Identity();
 }
 
-std::optional<DepthCorrection> TrackingPipeline::correction_at(const Frame& frame,
-                                                                const std::optional<Pose>& T_camera_model) const {
+std::optional<DepthCorrection> TrackingPipeline::correction_at(const std::optional<Pose>& T_camera_model) const {
     if (!correction_) return std::nullopt;
     DepthCorrection c = *correction_;
     const std::optional<Pose>& placed = T_camera_model ? T_camera_model : last_accepted_pose_;
-    if (correction_placement_.in_model && placed) {
-        c.region = transform_region(*correction_placement_.in_model, *placed);
-    } else if (correction_placement_.in_world) {
-        if (const auto T_wc = T_world_camera(frame)) c.region = transform_region(*correction_placement_.in_world, T_wc->inverse());
-    }
+    if (correction_placement_.in_model && placed) c.region = transform_region(*correction_placement_.in_model, *placed);
     return c;
 }
 
-PointCloud TrackingPipeline::corrected(PointCloud cloud, const Frame& frame, const std::optional<Pose>& T_camera_model) const {
-    if (const auto c = correction_at(frame, T_camera_model)) return apply_depth_correction(*c, cloud);
+PointCloud TrackingPipeline::corrected(PointCloud cloud, const std::optional<Pose>& T_camera_model) const {
+    if (const auto c = correction_at(T_camera_model)) return apply_depth_correction(*c, cloud);
     return cloud;
 }
 
@@ -125,10 +120,10 @@ PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose&
     // The box filter would drop every other pixel's point anyway; reading only these halves
     // the frame's cost (most of it is memory traffic through the unit-ray table). A pixel of
     // stride padding: the window's edge rounds outwards onto the stride grid.
-    const auto c = correction_at(frame, T_camera_model);
+    const auto c = correction_at(T_camera_model);
     const auto window = model_box_pixel_window(*camera_, model_box_, T_camera_model, params_.box_margin_mm,
                                                c ? &*c : nullptr, params_.tracking_pixel_stride + 1);
-    return corrected(scene_cloud(frame, params_.tracking_pixel_stride, false, window), frame, T_camera_model);
+    return corrected(scene_cloud(frame, params_.tracking_pixel_stride, false, window), T_camera_model);
 }
 
 PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only,
@@ -143,8 +138,8 @@ PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool re
     return frame_to_cloud(frame, *camera_, fp).cloud;
 }
 
-PointCloud TrackingPipeline::without_incidence_bias(PointCloud scene, const Frame& frame, const Pose& T_camera_model) const {
-    const auto c = correction_at(frame, T_camera_model);
+PointCloud TrackingPipeline::without_incidence_bias(PointCloud scene, const Pose& T_camera_model) const {
+    const auto c = correction_at(T_camera_model);
     if (!c) return scene;
     return remove_incidence_bias(*model_target_, std::move(scene), T_camera_model, *c,
                                  surface_bias_mm_.empty() ? nullptr : &surface_bias_mm_);
@@ -187,7 +182,7 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     const bool handover = kind == StepKind::handover;
     const QualityGateParams& g = params_.gate;
     const PointCloud cropped =
-        without_incidence_bias(crop_to_model_box(scene, model_box_, start, params_.box_margin_mm), frame, start);
+        without_incidence_bias(crop_to_model_box(scene, model_box_, start, params_.box_margin_mm), start);
     out.scene_points = cropped.size();
     if (static_cast<int>(cropped.size()) < g.min_scene_points) {
         out.reason = PoseReason::too_few_points;
@@ -245,7 +240,7 @@ void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
     out.pose_valid = true;
     if (pending_residuals_) map_residuals_onto_model(frame, out.T_camera_model);
     if (correction_ && !correction_placement_.in_model)
-        correction_placement_.in_model = transform_region(correction_at(frame, std::nullopt)->region, out.T_camera_model.inverse());
+        correction_placement_.in_model = transform_region(correction_at(std::nullopt)->region, out.T_camera_model.inverse());
     last_accepted_pose_ = out.T_camera_model;
     const auto T_wc = T_world_camera(frame);
     if (T_wc) out.T_world_model = *T_wc * out.T_camera_model;
@@ -284,7 +279,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     register_requested_ = false;
     ++counters_.registrations;
     const PointCloud raw = scene_cloud(frame, params_.registration_pixel_stride, true);
-    const PointCloud scene = corrected(raw, frame, std::nullopt);
+    const PointCloud scene = corrected(raw, std::nullopt);
     out.scene_points = scene.size();
     auto fail = [&](PoseReason why) {
         out.reason = why;
@@ -300,9 +295,9 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     // Refine on every region pixel near the model, then settle the handover on the tracking
     // stride so the support the gate compares against is counted the way tracking counts it.
     // The correction as it stands with the model where registration found it (correction_at).
-    const PointCloud placed = corrected(raw, frame, g.T_camera_model);
+    const PointCloud placed = corrected(raw, g.T_camera_model);
     const PointCloud near = without_incidence_bias(crop_to_model_box(placed, model_box_, g.T_camera_model, params_.box_margin_mm),
-                                                   frame, g.T_camera_model);
+                                                   g.T_camera_model);
     const RefineResult r = refine(*model_target_, near, g.T_camera_model, refinement_params());
     out.T_camera_model = r.T_camera_model;  // what a refusal's picture shows, with its figures
     out.rmse_mm = r.rmse_mm;
@@ -409,7 +404,6 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     correction_refused_.reset();
     correction_ = fit.correction;
     correction_placement_ = {};
-    if (const auto T_wc = T_world_camera(frame)) correction_placement_.in_world = transform_region(fit.correction.region, *T_wc);
     surface_bias_mm_.clear();  // the old map measured what the old correction left
     pending_residuals_.reset();
     if (params_.correction_surface_map && !fit.residual_at.empty()) {

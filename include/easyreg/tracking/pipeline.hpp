@@ -149,14 +149,13 @@ public:
     /// The correction as set or fitted: its region in the camera frame of the frame it was
     /// fitted on. Where it applies to a later frame: correction_at.
     [[nodiscard]] const std::optional<DepthCorrection>& correction() const { return correction_; }
-    /// The correction with its region where it applies to `frame` with the model at
-    /// `T_camera_model` (nullopt: not known yet). Once a pose has placed the model after the
+    /// The correction with its region where it applies with the model at `T_camera_model`
+    /// (nullopt: not known yet). Once a pose has placed the model after the
     /// correction was set, the region moves with the anatomy: the tool traced the anatomy's
     /// surface, and a region left where it was fitted corrects an anatomy sliding out of it on
-    /// one side only (docs/tracking.md). Before that, it stays where it was fitted (in the world
-    /// when the frames carry the head pose). With no pose, the last accepted one places it.
-    [[nodiscard]] std::optional<DepthCorrection> correction_at(const Frame& frame,
-                                                               const std::optional<Pose>& T_camera_model) const;
+    /// one side only (docs/tracking.md). Before that, it stays where it was fitted. With no
+    /// pose, the last accepted one places it.
+    [[nodiscard]] std::optional<DepthCorrection> correction_at(const std::optional<Pose>& T_camera_model) const;
     /// Why the last fitted correction was refused; nullopt when it was adopted (or none was fitted).
     [[nodiscard]] const std::optional<std::string>& correction_refused() const { return correction_refused_; }
     [[nodiscard]] const Region& region() const { return region_; }
@@ -188,12 +187,11 @@ private:
     [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only,
                                          const std::optional<PixelWindow>& window = std::nullopt) const;
     /// `cloud` with the depth correction applied as it stands at `T_camera_model` (correction_at).
-    [[nodiscard]] PointCloud corrected(PointCloud cloud, const Frame& frame, const std::optional<Pose>& T_camera_model) const;
+    [[nodiscard]] PointCloud corrected(PointCloud cloud, const std::optional<Pose>& T_camera_model) const;
     /// The tracking scene: only the pixels that can see the model's box at `T_camera_model`.
     [[nodiscard]] PointCloud tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const;
     /// The scene with the correction's incidence term taken off against the model at a pose.
-    [[nodiscard]] PointCloud without_incidence_bias(PointCloud scene_camera, const Frame& frame,
-                                                    const Pose& T_camera_model) const;
+    [[nodiscard]] PointCloud without_incidence_bias(PointCloud scene_camera, const Pose& T_camera_model) const;
     void search(const Frame& frame, FrameResult& out);
     /// How a track step is judged: a normal frame; the handover from registration (no support
     /// to compare with yet, no time allowance); re-acquiring after a loss (no time allowance:
@@ -220,10 +218,9 @@ private:
     Region region_;
     RegionFrame region_frame_ = RegionFrame::camera;
     std::optional<DepthCorrection> correction_;
-    /// Where correction_'s region is held: in the world, while no pose has placed the model
-    /// since it was set (when its frame carried the head pose), then on the model.
+    /// correction_'s region on the model, once a pose has placed the model since it was set.
     struct CorrectionPlacement {
-        std::optional<Region> in_world, in_model;
+        std::optional<Region> in_model;
     } correction_placement_;
     std::optional<Pose> last_accepted_pose_;  ///< T_camera_model of the last accepted frame
     std::optional<std::string> correction_refused_;
