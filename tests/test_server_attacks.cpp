@@ -362,6 +362,9 @@ TEST(ServerAttacks, NonsenseConfigurationValuesAreRefusedByName) {
     EXPECT_NE(config_error(R"({"gate": {"max_speed_mm_s": 1e12}})").find("gate.max_speed_mm_s"), std::string::npos);
     EXPECT_NE(config_error(R"({"pipeline": {"tracking_pixel_stride": 0}})").find("pipeline.tracking_pixel_stride"),
               std::string::npos);
+    // An integer no int holds was cast regardless (undefined), then passed the range check.
+    EXPECT_NE(config_error(R"({"pipeline": {"tracking_pixel_stride": 4294967298}})").find("pipeline.tracking_pixel_stride"),
+              std::string::npos);
     EXPECT_NE(config_error(R"({"pipeline": {"correction_max_offset_mm": 500}})").find("pipeline.correction_max_offset_mm"),
               std::string::npos);
     // Nested 100,000 deep (it overflowed the stack when its error message quoted the value).

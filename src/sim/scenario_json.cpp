@@ -1,11 +1,8 @@
 // Scenario JSON -> Scenario. Unknown keys are refused so a typo never silently does nothing.
-#include <cstdint>
-#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
-#include <type_traits>
 #include <utility>
 
 #include "easyreg/io/json_codec.hpp"
@@ -24,29 +21,10 @@ void only_keys(const json& j, const std::string& where, const std::vector<std::s
 
 Vec3 vec3(const json& j, const std::string& where) { return vec3_from_json(j, where); }
 
-/// Whether `v` is an integer that `T` holds: nlohmann converts a float, or an integer beyond
-/// T's range, with a plain cast, undefined for 7.7e57 (a fuzzer finding).
-template <typename T>
-bool integer_fits(const json& v) {
-    if (v.is_number_unsigned()) return std::in_range<T>(v.get<std::uint64_t>());
-    if (v.is_number_integer()) return std::in_range<T>(v.get<std::int64_t>());
-    return false;
-}
-
+/// Overwrites `out` when `key` is there; a value of the wrong kind or range is refused.
 template <typename T>
 void read(const json& j, const char* key, T& out, const std::string& where) {
-    if (!j.contains(key)) return;
-    if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-        if (j.at(key).is_number() && !integer_fits<T>(j.at(key)))
-            throw std::invalid_argument(where + "." + key + ": must be an integer from " +
-                                        std::to_string(std::numeric_limits<T>::min()) + " to " +
-                                        std::to_string(std::numeric_limits<T>::max()));
-    }
-    try {
-        out = j.at(key).get<T>();
-    } catch (const json::exception& e) {
-        throw std::invalid_argument(where + "." + key + ": " + e.what());
-    }
+    if (j.contains(key)) out = json_value_as<T>(j.at(key), where + "." + key);
 }
 
 void read_vec(const json& j, const char* key, Vec3& out, const std::string& where) {

@@ -2,12 +2,15 @@
 // One JSON spelling for the values every EasyREG file and message shares — poses, points,
 // regions — and one strict reader for objects: an unknown key is an error naming it, never
 // silently ignored (a misspelt key in a config or an events file must not pass unnoticed).
+#include <cstdint>
 #include <initializer_list>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <type_traits>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "easyreg/core/roi.hpp"
@@ -38,6 +41,37 @@ namespace easyreg {
 /// Throws std::invalid_argument unless `j` is an object whose keys are all in `known`; the
 /// message names `where`, the key, and the keys that are known.
 void check_known_keys(const nlohmann::json& j, const std::string& where, const std::vector<std::string>& known);
+
+/// `v` as a T, refusing what nlohmann would convert silently: true to 1, 2.7 to 2, -1 to a
+/// huge unsigned, an integer beyond T's range (undefined behaviour for 7.7e57, a fuzzer
+/// finding). Throws std::invalid_argument naming `name`, the type only, never the value: a
+/// value nested 100,000 deep would recurse to dump.
+template <typename T>
+[[nodiscard]] T json_value_as(const nlohmann::json& v, std::string_view name) {
+    const auto wrong = [&](const std::string& wanted) {
+        std::ostringstream m;
+        m << '\'' << name << "' must be " << wanted << ", not "
+          << (v.is_number() ? std::string("a number of another kind") : std::string("a JSON ") + v.type_name());
+        return std::invalid_argument(m.str());
+    };
+    if constexpr (std::is_same_v<T, bool>) {
+        if (!v.is_boolean()) throw wrong("true or false");
+    } else if constexpr (std::is_integral_v<T>) {
+        const bool fits = v.is_number_unsigned()  ? std::in_range<T>(v.get<std::uint64_t>())
+                          : v.is_number_integer() ? std::in_range<T>(v.get<std::int64_t>())
+                                                  : false;
+        if (!fits)
+            throw wrong("an integer from " + std::to_string(std::numeric_limits<T>::min()) + " to " +
+                        std::to_string(std::numeric_limits<T>::max()));
+    } else if constexpr (std::is_floating_point_v<T>) {
+        if (!v.is_number()) throw wrong("a number");
+    }
+    try {
+        return v.get<T>();
+    } catch (const nlohmann::json::exception&) {
+        throw std::invalid_argument("'" + std::string(name) + "' has the wrong type (" + v.type_name() + ")");
+    }
+}
 
 /// A JSON object read key by key: `require` and `optional` take values, and `finish` (or the
 /// destructor's check, when nothing threw) refuses any key that was never asked for.
@@ -79,31 +113,9 @@ public:
     [[nodiscard]] std::string name(std::string_view key) const { return where_ + std::string(key); }
 
 private:
-    /// nlohmann converts between JSON types silently (true to 1, 2.7 to 2, -1 to a huge
-    /// unsigned): a config value of the wrong kind is refused here, naming the key.
     template <typename T>
     T convert(const nlohmann::json& v, std::string_view key) const {
-        const auto wrong = [&](const char* wanted) {
-            // The type only, never the value: a value nested 100,000 deep would recurse to dump.
-            std::ostringstream m;
-            m << '\'' << name(key) << "' must be " << wanted << ", not "
-              << (v.is_number() ? std::string("a number of another kind") : std::string("a JSON ") + v.type_name());
-            return std::invalid_argument(m.str());
-        };
-        if constexpr (std::is_same_v<T, bool>) {
-            if (!v.is_boolean()) throw wrong("true or false");
-        } else if constexpr (std::is_integral_v<T>) {
-            if (!v.is_number_integer()) throw wrong("an integer");
-            if (std::is_unsigned_v<T> && v.is_number_integer() && !v.is_number_unsigned() && v.get<long long>() < 0)
-                throw wrong("a non-negative integer");
-        } else if constexpr (std::is_floating_point_v<T>) {
-            if (!v.is_number()) throw wrong("a number");
-        }
-        try {
-            return v.get<T>();
-        } catch (const nlohmann::json::exception&) {
-            throw std::invalid_argument("'" + name(key) + "' has the wrong type (" + v.type_name() + ")");
-        }
+        return json_value_as<T>(v, name(key));
     }
     const nlohmann::json& json_;
     std::string where_;
