@@ -107,7 +107,7 @@ std::optional<DepthCorrection> TrackingPipeline::correction_at(const std::option
     if (!correction_) return std::nullopt;
     DepthCorrection c = *correction_;
     const std::optional<Pose>& placed = T_camera_model ? T_camera_model : last_accepted_pose_;
-    if (correction_placement_.in_model && placed) c.region = transform_region(*correction_placement_.in_model, *placed);
+    if (correction_region_model_ && placed) c.region = transform_region(*correction_region_model_, *placed);
     return c;
 }
 
@@ -239,8 +239,8 @@ void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
     out.reason = PoseReason::none;
     out.pose_valid = true;
     if (pending_residuals_) map_residuals_onto_model(frame, out.T_camera_model);
-    if (correction_ && !correction_placement_.in_model)
-        correction_placement_.in_model = transform_region(correction_at(std::nullopt)->region, out.T_camera_model.inverse());
+    if (correction_ && !correction_region_model_)
+        correction_region_model_ = transform_region(correction_->region, out.T_camera_model.inverse());
     last_accepted_pose_ = out.T_camera_model;
     const auto T_wc = T_world_camera(frame);
     if (T_wc) out.T_world_model = *T_wc * out.T_camera_model;
@@ -403,7 +403,7 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     }
     correction_refused_.reset();
     correction_ = fit.correction;
-    correction_placement_ = {};
+    correction_region_model_.reset();
     surface_bias_mm_.clear();  // the old map measured what the old correction left
     pending_residuals_.reset();
     if (params_.correction_surface_map && !fit.residual_at.empty()) {

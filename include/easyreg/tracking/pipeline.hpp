@@ -142,7 +142,7 @@ public:
     /// A correction from elsewhere (a file): no tool points, so no surface map.
     void set_correction(std::optional<DepthCorrection> correction) {
         correction_ = std::move(correction);
-        correction_placement_ = {};
+        correction_region_model_.reset();
         surface_bias_mm_.clear();
         pending_residuals_.reset();
     }
@@ -219,9 +219,7 @@ private:
     RegionFrame region_frame_ = RegionFrame::camera;
     std::optional<DepthCorrection> correction_;
     /// correction_'s region on the model, once a pose has placed the model since it was set.
-    struct CorrectionPlacement {
-        std::optional<Region> in_model;
-    } correction_placement_;
+    std::optional<Region> correction_region_model_;
     std::optional<Pose> last_accepted_pose_;  ///< T_camera_model of the last accepted frame
     std::optional<std::string> correction_refused_;
     /// The last fit's residuals, world frame when the frame had the head pose (else camera),
