@@ -1,9 +1,11 @@
 // The surface map of what the depth correction leaves: the kernel mean of the tool points'
-// residuals near each model point, shrunk to 0 where samples are few, 0 out of reach. What it
-// buys the tracked pose on the served path is held by tests/test_every_anatomy.cpp's bounds.
+// residuals near each model point, shrunk to 0 where samples are few, 0 out of reach; and the
+// dense form, every pixel's range error against the model placed at a pose. What it buys the
+// tracked pose on the served path is held by tests/test_every_anatomy.cpp's bounds.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 #include "easyreg/registration/surface_bias.hpp"
@@ -44,6 +46,71 @@ TEST(SurfaceBias, MapsEachResidualOntoTheSurfaceNearItAndNothingElsewhere) {
 
 TEST(SurfaceBias, RefusesSamplesWithoutTheirResiduals) {
     EXPECT_THROW((void)surface_bias_map(plane_grid(2.0, 3), {Vec3::Zero()}, {}), std::invalid_argument);
+}
+
+/// A plane 120 mm square facing the camera 500 mm away: model z = 0, normals +z, the model's
+/// +z towards the camera.
+Pose plane_facing_camera() {
+    Pose T = Pose::Identity();
+    T.linear() = Eigen::AngleAxisd(M_PI, Vec3::UnitX()).toRotationMatrix();
+    T.translation() = Vec3(-60.0, 60.0, 500.0);
+    return T;
+}
+
+/// Where the ray through model point `q` (model frame) reads `error_mm` too far.
+Vec3 read_too_far(const Pose& T_camera_model, const Vec3& q_model, double error_mm) {
+    const Vec3 q = T_camera_model * q_model;
+    return q + error_mm * q.normalized();
+}
+
+TEST(SurfaceBias, EachPixelsRangeErrorIsReadAlongItsRayAtTheModelsPlane) {
+    const IcpTarget model(plane_grid(2.0, 60));
+    const Pose T_camera_model = plane_facing_camera();
+    PointCloud scene;
+    std::vector<double> truth;
+    for (int i = 5; i < 55; i += 7)
+        for (int j = 5; j < 55; j += 7) {
+            const double error_mm = i < 30 ? 2.0 : -1.0;  // the left half reads too far, the right too near
+            scene.points.push_back(read_too_far(T_camera_model, Vec3(i * 2.0 + 0.7, j * 2.0 + 0.3, 0.0), error_mm));
+            truth.push_back(error_mm);
+        }
+    scene.points.emplace_back(0.0, 0.0, 480.0);  // 20 mm off the plane: no model point within 5 mm
+    const SurfaceSamples s = surface_residuals(model, scene, T_camera_model, Region{});
+    ASSERT_EQ(s.mm.size(), truth.size());
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+        EXPECT_NEAR(s.mm[k], truth[k], 1e-9);
+        EXPECT_NEAR(s.at_model[k].z(), 0.0, 1e-9) << "sampled where the ray meets the plane";
+    }
+    // Outside the region, or rays more oblique to the plane than min_cos: not sampled.
+    EXPECT_TRUE(surface_residuals(model, scene, T_camera_model, Region{SphereRegion{Vec3(0, 0, 0), 100.0}}).mm.empty());
+    const std::size_t facing = surface_residuals(model, scene, T_camera_model, Region{}, 5.0, 0.995).mm.size();
+    EXPECT_GT(facing, 0u);
+    EXPECT_LT(facing, truth.size());
+}
+
+TEST(SurfaceBias, TheDenseMapAveragesManyNoisySamplesAndSaysNothingBeyondReach) {
+    const IcpTarget model(plane_grid(2.0, 60));
+    SurfaceSamples s;
+    std::mt19937 rng(3);
+    std::normal_distribution<double> noise(0.0, 1.5);  // one pixel's noise, larger than the field
+    std::uniform_real_distribution<double> in_patch(10.0, 70.0);
+    for (int k = 0; k < 20000; ++k) {
+        const Vec3 at(in_patch(rng), in_patch(rng), 0.0);
+        s.at_model.push_back(at);
+        s.mm.push_back((at.x() < 40.0 ? 1.0 : -0.5) + noise(rng));
+    }
+    SurfaceBiasParams p;
+    p.dense_kernel_mm = 3.0;
+    p.dense_reach_mm = 6.0;
+    const auto map = dense_surface_bias_map(model, s, p);
+    auto value_at = [&](double x, double y) { return map[static_cast<std::size_t>(std::lround(x / 2.0) * 60 + std::lround(y / 2.0))]; };
+    for (const double y : {20.0, 40.0, 60.0}) {
+        EXPECT_NEAR(value_at(24, y), 1.0, 0.2);
+        EXPECT_NEAR(value_at(56, y), -0.5, 0.2);
+    }
+    EXPECT_EQ(value_at(100, 100), 0.0f);  // 30 mm from every sample
+    EXPECT_EQ(value_at(78, 40), 0.0f);    // 8 mm beyond the patch, past the 6 mm reach
+    EXPECT_THROW((void)dense_surface_bias_map(model, SurfaceSamples{{Vec3::Zero()}, {}}), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "easyreg/registration/surface_bias.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -20,6 +21,58 @@ std::vector<float> surface_bias_map(const PointCloud& model, const std::vector<V
             sum += w * residual[i];
         }
         map[j] = static_cast<float>(sum / weight);
+    }
+    return map;
+}
+
+SurfaceSamples surface_residuals(const IcpTarget& model, const PointCloud& scene, const Pose& T_camera_model,
+                                 const Region& region, double max_distance_mm, double min_cos) {
+    SurfaceSamples out;
+    if (!model.cloud().has_normals()) return out;
+    const Pose T_model_camera = T_camera_model.inverse();
+    const double max_sq = max_distance_mm * max_distance_mm;
+    for (const Vec3& p : scene.points) {
+        if (!region_contains(region, p)) continue;
+        const auto hit = model.neighbors().nearest(T_model_camera * p);
+        if (hit.index < 0 || hit.distance_sq_mm2 > max_sq) continue;
+        const auto i = static_cast<std::size_t>(hit.index);
+        const Vec3 n = T_camera_model.linear() * model.cloud().normals[i];
+        const Vec3 q = T_camera_model * model.cloud().points[i];
+        const Vec3 ray = p.normalized();
+        const double cos_ray = n.dot(ray);
+        if (std::abs(cos_ray) < min_cos) continue;
+        const double error_mm = n.dot(p - q) / cos_ray;
+        out.at_model.push_back(T_model_camera * Vec3(p - error_mm * ray));
+        out.mm.push_back(error_mm);
+    }
+    return out;
+}
+
+std::vector<float> dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples, const SurfaceBiasParams& p) {
+    if (samples.at_model.size() != samples.mm.size())
+        throw std::invalid_argument("dense_surface_bias_map: samples and residuals differ in number");
+    const std::size_t n = model.cloud().size();
+    std::vector<double> sum(n, 0.0), count(n, 0.0);
+    for (std::size_t s = 0; s < samples.at_model.size(); ++s) {
+        const auto hit = model.neighbors().nearest(samples.at_model[s]);
+        if (hit.index < 0) continue;
+        sum[static_cast<std::size_t>(hit.index)] += samples.mm[s];
+        count[static_cast<std::size_t>(hit.index)] += 1.0;
+    }
+    // Model points within reach, as many as a reach-wide disc holds at the model's spacing.
+    const double spacing = std::max(model.spacing_mm(), 0.1);
+    const int k = std::clamp(static_cast<int>(std::ceil(4.0 * p.dense_reach_mm * p.dense_reach_mm / (spacing * spacing))), 8, 256);
+    const double reach_sq = p.dense_reach_mm * p.dense_reach_mm, inv_two_var = 1.0 / (2.0 * p.dense_kernel_mm * p.dense_kernel_mm);
+    std::vector<float> map(n, 0.0f);
+    for (std::size_t j = 0; j < n; ++j) {
+        double weight = p.prior_weight, total = 0.0;
+        for (const auto& h : model.neighbors().k_nearest(model.cloud().points[j], k)) {
+            if (h.distance_sq_mm2 > reach_sq) break;
+            const double w = std::exp(-h.distance_sq_mm2 * inv_two_var);
+            weight += w * count[static_cast<std::size_t>(h.index)];
+            total += w * sum[static_cast<std::size_t>(h.index)];
+        }
+        map[j] = static_cast<float>(total / weight);
     }
     return map;
 }

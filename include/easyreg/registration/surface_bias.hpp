@@ -7,7 +7,9 @@
 // No I/O.
 #include <vector>
 
+#include "easyreg/core/roi.hpp"
 #include "easyreg/core/types.hpp"
+#include "easyreg/registration/icp.hpp"
 
 namespace easyreg {
 
@@ -17,6 +19,20 @@ struct SurfaceBiasParams {
     /// A pseudo-sample of 0 mm with this weight pulls the map to 0 where samples are few or far
     /// (one sample at the point itself counts 1).
     double prior_weight = 0.2;
+    /// The map from a whole frame's pixels (surface_residuals): samples are many and noisy
+    /// one by one, so a narrower kernel still averages dozens of them.
+    double dense_kernel_mm = 3.0;
+    double dense_reach_mm = 6.0;
+    /// surface_residuals' min_cos for the dense map: rays down to 84° from the normal, since a
+    /// near-cylinder's roll is set by its grazing sides, where the bias is largest.
+    double dense_min_cos = 0.1;
+};
+
+/// Range errors sampled on the model's surface: where each sample lies (model frame, mm) and
+/// its error (mm; + = the sensor reads too far).
+struct SurfaceSamples {
+    std::vector<Vec3> at_model;
+    std::vector<double> mm;
 };
 
 /// Per model point: the residual range error (mm; + = the sensor still reads too far) that
@@ -25,5 +41,20 @@ struct SurfaceBiasParams {
 [[nodiscard]] std::vector<float> surface_bias_map(const PointCloud& model, const std::vector<Vec3>& samples_model,
                                                   const std::vector<double>& residual_mm,
                                                   const SurfaceBiasParams& params = {});
+
+/// Every scene point's range error against the model placed at `T_camera_model`: the range
+/// along its ray past the plane of the nearest model point (+ = too far), sampled where the
+/// ray meets that plane. Only points inside `region` (camera frame), within
+/// `max_distance_mm` of the model and not grazing it (|cos θ| ≥ `min_cos`: a grazing ray's
+/// range error is mostly the surface's tilt times the pose's own error).
+[[nodiscard]] SurfaceSamples surface_residuals(const IcpTarget& model, const PointCloud& scene_camera,
+                                               const Pose& T_camera_model, const Region& region,
+                                               double max_distance_mm = 5.0, double min_cos = 0.5);
+
+/// The map from many samples (a frame's pixels): each sample counts at its nearest model
+/// point, then every model point takes the Gaussian-weighted (σ dense_kernel_mm) mean over the
+/// model points within dense_reach_mm, shrunk towards 0 by prior_weight; 0 beyond reach.
+[[nodiscard]] std::vector<float> dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples,
+                                                        const SurfaceBiasParams& params = {});
 
 }  // namespace easyreg
