@@ -20,6 +20,7 @@ void read_pipeline(StrictObject p, PipelineParams& c) {
     p.optional("correction_fit_rotation", c.correction.fit_rotation);
     p.optional("correction_fit_incidence", c.correction.fit_incidence);
     p.optional("correction_surface_map", c.correction_surface_map);
+    p.optional("correction_surface_map_from_frame", c.correction_surface_map_from_frame);
     p.optional("correction_max_offset_mm", c.correction_limits.max_offset_mm, 1.0, 30.0);
     p.optional("correction_max_incidence_mm", c.correction_limits.max_incidence_mm, 1.0, 30.0);
     p.optional("correction_max_residual_mm", c.correction_limits.max_residual_mm, 0.5, 10.0);

@@ -228,10 +228,38 @@ void TrackingPipeline::map_residuals_onto_model(const Frame& frame, const Pose& 
     if (pending_residuals_->world && !T_wc) return;  // wait for a frame with the head pose
     const Pose T_model_ref = pending_residuals_->world ? Pose(T_camera_model.inverse() * T_wc->inverse())
                                                        : Pose(T_camera_model.inverse());
+    if (const auto T_fit_model = pose_on_tool_points(frame, T_camera_model)) {
+        const PointCloud scene =
+            remove_incidence_bias(*model_target_, pending_residuals_->fit_scene_camera, *T_fit_model, *correction_);
+        const SurfaceSamples samples = surface_residuals(*model_target_, scene, *T_fit_model, correction_->region, 5.0,
+                                                         params_.surface_bias.dense_min_cos);
+        surface_bias_mm_ = dense_surface_bias_map(*model_target_, samples, params_.surface_bias);
+        pending_residuals_.reset();
+        return;
+    }
     std::vector<Vec3> at_model;
     for (const auto& p : pending_residuals_->at) at_model.push_back(T_model_ref * p);
     surface_bias_mm_ = surface_bias_map(model_target_->cloud(), at_model, pending_residuals_->mm, params_.surface_bias);
     pending_residuals_.reset();
+}
+
+std::optional<Pose> TrackingPipeline::pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const {
+    const PendingResiduals& r = *pending_residuals_;
+    if (r.fit_scene_camera.empty() || r.tool_camera.size() < 20) return std::nullopt;
+    const auto T_wc = T_world_camera(frame);
+    const Pose start = r.T_world_camera_fit && T_wc ? Pose(r.T_world_camera_fit->inverse() * *T_wc * T_camera_model)
+                                                    : T_camera_model;
+    PointCloud tool;
+    tool.points = r.tool_camera;
+    IcpParams ip = refinement_params();
+    ip.max_pair_distance_mm = 10.0;
+    ip.parallel_pairs = false;
+    const RefineResult on = refine(*model_target_, tool, start, ip);
+    const PoseError moved = pose_error(on.T_camera_model, start, bounding_box(model_target_->cloud().points).center());
+    if (on.ill_conditioned || on.rmse_mm > 1.0 || on.inlier_fraction < 0.8 || moved.translation_mm > 10.0 ||
+        moved.rotation_deg > 5.0)
+        return std::nullopt;
+    return on.T_camera_model;
 }
 
 void TrackingPipeline::accept(const Frame& frame, FrameResult& out) {
@@ -407,10 +435,17 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     surface_bias_mm_.clear();  // the old map measured what the old correction left
     pending_residuals_.reset();
     if (params_.correction_surface_map && !fit.residual_at.empty()) {
-        PendingResiduals r{fit.residual_at, fit.residual_mm, false};
+        PendingResiduals r;
+        r.at = fit.residual_at;
+        r.mm = fit.residual_mm;
         if (const auto T_wc = T_world_camera(frame)) {
             for (auto& p : r.at) p = *T_wc * p;
             r.world = true;
+        }
+        if (params_.correction_surface_map_from_frame) {
+            r.fit_scene_camera = corrected(scene_cloud(frame, 1, true), std::nullopt);
+            r.T_world_camera_fit = T_world_camera(frame);
+            r.tool_camera = tool_camera;
         }
         pending_residuals_ = std::move(r);
     }

@@ -83,6 +83,10 @@ struct PipelineParams {
     /// surface at the first pose accepted after the fit (surface_bias.hpp): the bias varying
     /// across the skin and the table's multipath, where the tool traced.
     bool correction_surface_map = true;
+    /// The map from every pixel of the fit's frame against the model placed on the tool points
+    /// (the pose they alone give, from the first accepted pose), not only from the tool points'
+    /// own residuals; those are the fallback when the tool points do not hold the model.
+    bool correction_surface_map_from_frame = true;
     SurfaceBiasParams surface_bias;
 };
 
@@ -228,7 +232,16 @@ private:
         std::vector<Vec3> at;
         std::vector<double> mm;
         bool world = false;
+        /// The fit frame's points in the user's region, every pixel, the correction applied
+        /// (that frame's camera frame), its head pose, and the tool points in its camera frame:
+        /// the model placed on the tool points says every pixel's error, not only theirs.
+        PointCloud fit_scene_camera;
+        std::optional<Pose> T_world_camera_fit;
+        std::vector<Vec3> tool_camera;
     };
+    /// The model placed on the pending fit's tool points (its frame's T_camera_model), from a
+    /// pose accepted at `frame`; nullopt when they do not hold it (too few on it, a slide).
+    [[nodiscard]] std::optional<Pose> pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const;
     std::optional<PendingResiduals> pending_residuals_;
     std::vector<float> surface_bias_mm_;
 
