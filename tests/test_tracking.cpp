@@ -248,20 +248,40 @@ TEST(Tracking, FailuresAreLostAtOnceAndReRegisterOnlyAfterLostAfterFailures) {
         expect_lost(r, PoseReason::too_few_points);
         EXPECT_FALSE(r.registered);
     }
-    // Moved 80 mm while unseen: the local track cannot follow, and the third failure still
-    // does not register.
+    // Moved 80 mm while unseen for 0.6 s (a registration that says it moved 80 mm in the 67 ms
+    // of frames 0-3 is refused: faster than the gate's 400 mm/s): the local track cannot
+    // follow, and the third failure still does not register.
     const sim::Scenario moved = anatomy_moved({80, 0, 0});
-    const FrameResult third = p.process(render(moved, 3).frame);
+    const FrameResult third = p.process(render(moved, 27).frame);
     EXPECT_FALSE(third.pose_valid);
     EXPECT_EQ(third.state, TrackingState::lost);
     EXPECT_FALSE(third.registered);
     EXPECT_EQ(p.counters().registrations, before.registrations);
-    const sim::SimulatedFrame fourth = render(moved, 4);
+    const sim::SimulatedFrame fourth = render(moved, 28);
     const FrameResult r = p.process(fourth.frame);
     EXPECT_TRUE(r.registered);
     expect_on_truth(r, fourth);  // measured 0.13 mm / 0.09 deg
     EXPECT_EQ(p.counters().registrations, before.registrations + 1);
     EXPECT_EQ(p.counters().recoveries, before.recoveries + 1);
+}
+
+// A registration is held to the gate's speed and rotation rate from where the anatomy was last
+// accepted: a symmetric surface has let two attempts agree on a flip 180 deg from a head tracked
+// 0.2 s before (tests/test_every_anatomy.cpp). Here a true 80 mm move, seen 67 ms and 0.6 s on.
+TEST(Tracking, ARegistrationTheAnatomyCouldNotHaveReachedSinceLastSeenIsRefused) {
+    TrackingPipeline& p = fresh();
+    start_tracking(p, shared().frames[0]);
+    const sim::Scenario moved = anatomy_moved({80, 0, 0});
+    p.request_registration();
+    const FrameResult too_soon = p.process(render(moved, 3).frame);
+    EXPECT_TRUE(too_soon.registered);
+    EXPECT_FALSE(too_soon.pose_valid);
+    EXPECT_EQ(too_soon.reason, PoseReason::pose_jump);
+    p.request_registration();
+    const sim::SimulatedFrame later = render(moved, 27);
+    const FrameResult r = p.process(later.frame);
+    EXPECT_TRUE(r.registered);
+    expect_on_truth(r, later);
 }
 
 TEST(Tracking, BriefOcclusionIsRecoveredByTheLocalRetryWithoutRegistering) {

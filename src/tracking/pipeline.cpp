@@ -221,6 +221,23 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     return true;
 }
 
+bool TrackingPipeline::reachable_since_last_seen(const Frame& frame, const Pose& T_camera_model) const {
+    // A symmetric surface (the head's dome from 800 mm) has let two attempts agree on a flip,
+    // 180 deg from where the head was tracked 0.2 s before: no anatomy turns that fast. The
+    // gate's own rates bound it; after a long loss they allow anything.
+    if (!last_success_) return true;
+    const double dt = std::max(0.0, ticks_to_seconds(frame.host_ticks - last_success_->host_ticks));
+    const auto T_wc = T_world_camera(frame);
+    const bool world = T_wc && last_success_->T_world_camera;
+    const Pose now = world ? Pose(*T_wc * T_camera_model) : T_camera_model;
+    const Pose then = world ? Pose(*last_success_->T_world_camera * last_success_->T_camera_model)
+                            : last_success_->T_camera_model;
+    const PoseError step = pose_error(now, then, model_box_.center());
+    const QualityGateParams& g = params_.gate;
+    return step.translation_mm <= g.max_speed_mm_s * dt + g.jump_slack_mm &&
+           step.rotation_deg <= g.max_rotation_rate_deg_s * dt + g.jump_slack_deg;
+}
+
 void TrackingPipeline::map_residuals_onto_model(const Frame& frame, const Pose& T_camera_model) {
     // The tool traced the anatomy where it lay when the fit ran; the first accepted pose says
     // where that surface is on the model (the paper's workflow: correct, then register).
@@ -335,6 +352,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
         return fail(r.rmse_mm > params_.max_registration_rmse_mm ? PoseReason::high_rmse
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned
                                                                  : PoseReason::few_inliers);
+    if (!reachable_since_last_seen(frame, r.T_camera_model)) return fail(PoseReason::pose_jump);
     const PointCloud tracking_scene = tracking_scene_near(frame, r.T_camera_model);
     if (!track_from(tracking_scene, r.T_camera_model, frame, out, StepKind::handover)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;

@@ -239,6 +239,9 @@ private:
         std::optional<Pose> T_world_camera_fit;
         std::vector<Vec3> tool_camera;
     };
+    /// Whether the anatomy could have moved from its last accepted pose to `T_camera_model`
+    /// (at `frame`) within the gate's speed and rotation rate; true when it was never seen.
+    [[nodiscard]] bool reachable_since_last_seen(const Frame& frame, const Pose& T_camera_model) const;
     /// The model placed on the pending fit's tool points (its frame's T_camera_model), from a
     /// pose accepted at `frame`; nullopt when they do not hold it (too few on it, a slide).
     [[nodiscard]] std::optional<Pose> pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const;
