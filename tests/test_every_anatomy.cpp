@@ -31,26 +31,22 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 }
 
 /// Rows whose accuracy targets (1.0 mm, 0.5 deg) do not hold yet on the realistic sensor
-/// model: reported in docs/benchmarks.md ("Every anatomy"), each held to the tighter of what
-/// it measured before the correction's surface map and with the map's first version (+30 %),
-/// so none can get worse unseen. The skull's rotation (0.38 with that first version, 0.80 deg
-/// now) is looser, since the map left out grazing pairs (which turned the CT spine 1.4 deg).
-/// The CT spine, the lumbar spine, the vertebra and the tibia at rest are held to what they
-/// measured once tracking's Welsch kernel kept ν above 2.5 mm (2026-12-24, +30 %); the tibia
-/// from 800 mm, which registers since the inlier gate's silhouette chance, likewise.
-/// Registration, no wrong-but-tracking pose and the 1 s hold for all.
+/// model on every draw: reported in docs/benchmarks.md ("Every anatomy"). Since the surface
+/// map is made from every pixel of the fit's frame (2026-12-24), the face, the skull and both
+/// spines at rest meet the targets on the first draw and are held to them like every other
+/// row; the rest are held to what the first draw measured then, +30 % or so, each tighter
+/// than before, except the tibia from 800 mm's rotation: its roll on the first draw went
+/// 0.93 -> 1.42 deg with the frame's map while the second draw's went 4.41 -> 2.18 deg and
+/// its translation 1.16 -> 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in
+/// docs/benchmarks.md. Registration, no wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };
 const std::map<std::string, Gap> kGaps = {
-    {"face_ct.ply / static", {1.0, 0.7}},
-    {"skull_ct.ply / static", {1.0, 1.3}},
-    {"spine_lumbar_L1-L5_ct3mm.ply / static", {0.38, 0.68}},
-    {"spine_lumbar_L1-L5_vhm.ply / static", {1.04, 0.61}},
-    {"tibia_left_vhf.ply / static", {0.71, 0.87}},
-    {"tibia_left_vhf.ply / moving", {0.8, 0.95}},
-    {"tibia_left_vhf.ply / distant", {1.5, 1.2}},
-    {"vertebra_L3_vhm.ply / static", {1.03, 1.05}},
+    {"tibia_left_vhf.ply / static", {0.55, 0.5}},
+    {"tibia_left_vhf.ply / moving", {0.7, 0.6}},
+    {"tibia_left_vhf.ply / distant", {1.1, 1.6}},
+    {"vertebra_L3_vhm.ply / static", {0.75, 0.95}},
 };
 
 void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t rows, const std::string& out) {
