@@ -272,7 +272,7 @@ std::optional<Pose> TrackingPipeline::pose_on_tool_points(const Frame& frame, co
     ip.max_pair_distance_mm = 10.0;
     ip.parallel_pairs = false;
     const RefineResult on = refine(*model_target_, tool, start, ip);
-    const PoseError moved = pose_error(on.T_camera_model, start, bounding_box(model_target_->cloud().points).center());
+    const PoseError moved = pose_error(on.T_camera_model, start, model_box_.center());
     if (on.ill_conditioned || on.rmse_mm > 1.0 || on.inlier_fraction < 0.8 || moved.translation_mm > 10.0 ||
         moved.rotation_deg > 5.0)
         return std::nullopt;

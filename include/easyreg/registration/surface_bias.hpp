@@ -4,6 +4,8 @@
 // offset, tilt term or rigid motion removes. The tool points sample it: each one's range error
 // after the fitted correction, attached to the model's surface once the model is placed, then
 // taken off along each ray wherever samples are near (easyreg/registration/incidence_correction.hpp).
+// Or every pixel of a frame samples it, against the model placed where the tool points alone
+// put it (surface_residuals, dense_surface_bias_map).
 // No I/O.
 #include <vector>
 
