@@ -102,7 +102,7 @@ TEST(SurfaceBias, TheDenseMapAveragesManyNoisySamplesAndSaysNothingBeyondReach) 
     SurfaceBiasParams p;
     p.dense_kernel_mm = 3.0;
     p.dense_reach_mm = 6.0;
-    const auto map = dense_surface_bias_map(model, s, p);
+    const auto map = dense_surface_bias_map(model, s, p).mm;
     auto value_at = [&](double x, double y) { return map[static_cast<std::size_t>(std::lround(x / 2.0) * 60 + std::lround(y / 2.0))]; };
     for (const double y : {20.0, 40.0, 60.0}) {
         EXPECT_NEAR(value_at(24, y), 1.0, 0.2);
@@ -110,7 +110,28 @@ TEST(SurfaceBias, TheDenseMapAveragesManyNoisySamplesAndSaysNothingBeyondReach) 
     }
     EXPECT_EQ(value_at(100, 100), 0.0f);  // 30 mm from every sample
     EXPECT_EQ(value_at(78, 40), 0.0f);    // 8 mm beyond the patch, past the 6 mm reach
-    EXPECT_THROW((void)dense_surface_bias_map(model, SurfaceSamples{{Vec3::Zero()}, {}}), std::invalid_argument);
+    EXPECT_THROW((void)dense_surface_bias_map(model, SurfaceSamples{{Vec3::Zero()}, {}, {}}), std::invalid_argument);
+}
+
+TEST(SurfaceBias, TheDenseMapHoldsAsFarAsTheViewItWasMeasuredFrom) {
+    const IcpTarget model(plane_grid(2.0, 20));
+    SurfaceSamples s;
+    for (int k = 0; k < 400; ++k) {
+        s.at_model.emplace_back(2.0 * (k % 20), 2.0 * (k / 20), 0.0);
+        s.mm.push_back(1.5);
+        s.ray_model.emplace_back(0.0, 0.0, -1.0);  // seen head-on
+    }
+    const SurfaceBiasMap map = dense_surface_bias_map(model, s);  // fades from 30 to 60 deg
+    ASSERT_EQ(map.seen_model.size(), map.mm.size());
+    const std::size_t centre = 10 * 20 + 10;
+    EXPECT_NEAR(map.seen_model[centre].z(), -1.0, 1e-9);
+    auto ray_at = [](double deg) { return Vec3(std::sin(deg * M_PI / 180.0), 0.0, -std::cos(deg * M_PI / 180.0)); };
+    EXPECT_DOUBLE_EQ(map.weight(centre, ray_at(20)), 1.0);
+    EXPECT_NEAR(map.weight(centre, ray_at(45)), (std::cos(M_PI / 4) - 0.5) / (std::cos(M_PI / 6) - 0.5), 1e-9);
+    EXPECT_DOUBLE_EQ(map.weight(centre, ray_at(70)), 0.0);
+    SurfaceBiasMap everywhere;  // the tool points' map says nothing of views: it holds from all
+    everywhere.mm.assign(map.mm.size(), 1.0f);
+    EXPECT_DOUBLE_EQ(everywhere.weight(centre, ray_at(80)), 1.0);
 }
 
 }  // namespace

@@ -44,35 +44,55 @@ SurfaceSamples surface_residuals(const IcpTarget& model, const PointCloud& scene
         const double error_mm = n.dot(p - q) / cos_ray;
         out.at_model.push_back(T_model_camera * Vec3(p - error_mm * ray));
         out.mm.push_back(error_mm);
+        out.ray_model.push_back(T_model_camera.linear() * ray);
     }
     return out;
 }
 
-std::vector<float> dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples, const SurfaceBiasParams& p) {
+double SurfaceBiasMap::weight(std::size_t i, const Vec3& ray_model) const {
+    if (seen_model.size() != mm.size()) return 1.0;
+    const double agree = seen_model[i].dot(ray_model);
+    const double full = std::cos(fade_full_deg * M_PI / 180.0), zero = std::cos(fade_zero_deg * M_PI / 180.0);
+    return std::clamp((agree - zero) / std::max(full - zero, 1e-9), 0.0, 1.0);
+}
+
+SurfaceBiasMap dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples, const SurfaceBiasParams& p) {
     if (samples.at_model.size() != samples.mm.size())
         throw std::invalid_argument("dense_surface_bias_map: samples and residuals differ in number");
+    const bool rays = samples.ray_model.size() == samples.mm.size();
     const std::size_t n = model.cloud().size();
     std::vector<double> sum(n, 0.0), count(n, 0.0);
+    std::vector<Vec3> ray_sum(n, Vec3::Zero());
     for (std::size_t s = 0; s < samples.at_model.size(); ++s) {
         const auto hit = model.neighbors().nearest(samples.at_model[s]);
         if (hit.index < 0) continue;
-        sum[static_cast<std::size_t>(hit.index)] += samples.mm[s];
-        count[static_cast<std::size_t>(hit.index)] += 1.0;
+        const auto i = static_cast<std::size_t>(hit.index);
+        sum[i] += samples.mm[s];
+        count[i] += 1.0;
+        if (rays) ray_sum[i] += samples.ray_model[s];
     }
     // Model points within reach, as many as a reach-wide disc holds at the model's spacing.
     const double spacing = std::max(model.spacing_mm(), 0.1);
     const int k = std::clamp(static_cast<int>(std::ceil(4.0 * p.dense_reach_mm * p.dense_reach_mm / (spacing * spacing))), 8, 256);
     const double reach_sq = p.dense_reach_mm * p.dense_reach_mm, inv_two_var = 1.0 / (2.0 * p.dense_kernel_mm * p.dense_kernel_mm);
-    std::vector<float> map(n, 0.0f);
+    SurfaceBiasMap map;
+    map.mm.assign(n, 0.0f);
+    if (rays) map.seen_model.assign(n, Vec3::Zero());
+    map.fade_full_deg = p.fade_full_deg;
+    map.fade_zero_deg = p.fade_zero_deg;
     for (std::size_t j = 0; j < n; ++j) {
         double weight = p.prior_weight, total = 0.0;
+        Vec3 seen = Vec3::Zero();
         for (const auto& h : model.neighbors().k_nearest(model.cloud().points[j], k)) {
             if (h.distance_sq_mm2 > reach_sq) break;
+            const auto i = static_cast<std::size_t>(h.index);
             const double w = std::exp(-h.distance_sq_mm2 * inv_two_var);
-            weight += w * count[static_cast<std::size_t>(h.index)];
-            total += w * sum[static_cast<std::size_t>(h.index)];
+            weight += w * count[i];
+            total += w * sum[i];
+            seen += w * ray_sum[i];
         }
-        map[j] = static_cast<float>(total / weight);
+        map.mm[j] = static_cast<float>(total / weight);
+        if (rays && seen.norm() > 1e-12) map.seen_model[j] = seen.normalized();
     }
     return map;
 }

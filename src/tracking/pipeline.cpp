@@ -142,7 +142,7 @@ PointCloud TrackingPipeline::without_incidence_bias(PointCloud scene, const Pose
     const auto c = correction_at(T_camera_model);
     if (!c) return scene;
     return remove_incidence_bias(*model_target_, std::move(scene), T_camera_model, *c,
-                                 surface_bias_mm_.empty() ? nullptr : &surface_bias_mm_);
+                                 surface_bias_.empty() ? nullptr : &surface_bias_);
 }
 
 std::optional<Pose> TrackingPipeline::predicted_start(const Frame& frame) const {
@@ -250,13 +250,14 @@ void TrackingPipeline::map_residuals_onto_model(const Frame& frame, const Pose& 
             remove_incidence_bias(*model_target_, pending_residuals_->fit_scene_camera, *T_fit_model, *correction_);
         const SurfaceSamples samples = surface_residuals(*model_target_, scene, *T_fit_model, correction_->region, 5.0,
                                                          params_.surface_bias.dense_min_cos);
-        surface_bias_mm_ = dense_surface_bias_map(*model_target_, samples, params_.surface_bias);
+        surface_bias_ = dense_surface_bias_map(*model_target_, samples, params_.surface_bias);
         pending_residuals_.reset();
         return;
     }
     std::vector<Vec3> at_model;
     for (const auto& p : pending_residuals_->at) at_model.push_back(T_model_ref * p);
-    surface_bias_mm_ = surface_bias_map(model_target_->cloud(), at_model, pending_residuals_->mm, params_.surface_bias);
+    surface_bias_ = {};
+    surface_bias_.mm = surface_bias_map(model_target_->cloud(), at_model, pending_residuals_->mm, params_.surface_bias);
     pending_residuals_.reset();
 }
 
@@ -450,7 +451,7 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
     correction_refused_.reset();
     correction_ = fit.correction;
     correction_region_model_.reset();
-    surface_bias_mm_.clear();  // the old map measured what the old correction left
+    surface_bias_ = {};  // the old map measured what the old correction left
     pending_residuals_.reset();
     if (params_.correction_surface_map && !fit.residual_at.empty()) {
         PendingResiduals r;

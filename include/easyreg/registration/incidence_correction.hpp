@@ -7,6 +7,7 @@
 #include "easyreg/core/depth_correction.hpp"
 #include "easyreg/core/types.hpp"
 #include "easyreg/registration/icp.hpp"
+#include "easyreg/registration/surface_bias.hpp"
 
 namespace easyreg {
 
@@ -16,11 +17,11 @@ namespace easyreg {
 /// correction's region, points with no model point
 /// within `max_distance_mm` and every point when incidence_mm is 0 are unchanged; normals are
 /// kept.
-/// With `surface_bias_mm` (one value per model point: surface_bias.hpp), that point's residual
-/// range error is taken off too.
+/// With `surface_bias` (one value per model point: surface_bias.hpp), that point's residual
+/// range error is taken off too, as much of it as the ray's view lets hold (SurfaceBiasMap::weight).
 [[nodiscard]] PointCloud remove_incidence_bias(const IcpTarget& model, PointCloud scene_camera,
                                                const Pose& T_camera_model, const DepthCorrection& correction,
-                                               const std::vector<float>* surface_bias_mm = nullptr,
+                                               const SurfaceBiasMap* surface_bias = nullptr,
                                                double max_distance_mm = 10.0);
 
 }  // namespace easyreg

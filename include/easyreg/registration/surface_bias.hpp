@@ -28,6 +28,23 @@ struct SurfaceBiasParams {
     /// surface_residuals' min_cos for the dense map: rays down to 84° from the normal, since a
     /// near-cylinder's roll is set by its grazing sides, where the bias is largest.
     double dense_min_cos = 0.1;
+    /// The dense map holds what the fit's view left (the incidence law's misfit, the table's
+    /// multipath), not only what the surface carries: it counts fully where a ray meets the
+    /// surface within fade_full_deg of the fit's ray there, not at all beyond fade_zero_deg.
+    double fade_full_deg = 30.0;
+    double fade_zero_deg = 60.0;
+};
+
+/// What the correction left, per model point, and where it holds.
+struct SurfaceBiasMap {
+    std::vector<float> mm;         ///< one per model point; + = the sensor still reads too far
+    std::vector<Vec3> seen_model;  ///< the mean ray each value was measured along (model frame,
+                                   ///< unit; zero where none); empty: it holds from every view
+    double fade_full_deg = 30.0, fade_zero_deg = 60.0;
+    [[nodiscard]] bool empty() const { return mm.empty(); }
+    /// How much of point `i`'s value a ray along `ray_model` (unit, model frame) takes: 1 within
+    /// fade_full_deg of the ray it was measured along, falling linearly in cos to 0 at fade_zero_deg.
+    [[nodiscard]] double weight(std::size_t i, const Vec3& ray_model) const;
 };
 
 /// Range errors sampled on the model's surface: where each sample lies (model frame, mm) and
@@ -35,6 +52,7 @@ struct SurfaceBiasParams {
 struct SurfaceSamples {
     std::vector<Vec3> at_model;
     std::vector<double> mm;
+    std::vector<Vec3> ray_model;  ///< each sample's ray (model frame, unit); may be empty
 };
 
 /// Per model point: the residual range error (mm; + = the sensor still reads too far) that
@@ -55,8 +73,9 @@ struct SurfaceSamples {
 
 /// The map from many samples (a frame's pixels): each sample counts at its nearest model
 /// point, then every model point takes the Gaussian-weighted (σ dense_kernel_mm) mean over the
-/// model points within dense_reach_mm, shrunk towards 0 by prior_weight; 0 beyond reach.
-[[nodiscard]] std::vector<float> dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples,
-                                                        const SurfaceBiasParams& params = {});
+/// model points within dense_reach_mm, shrunk towards 0 by prior_weight; 0 beyond reach. With
+/// the samples' rays, the map also holds the mean ray each value was measured along.
+[[nodiscard]] SurfaceBiasMap dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples,
+                                                    const SurfaceBiasParams& params = {});
 
 }  // namespace easyreg

@@ -147,7 +147,7 @@ public:
     void set_correction(std::optional<DepthCorrection> correction) {
         correction_ = std::move(correction);
         correction_region_model_.reset();
-        surface_bias_mm_.clear();
+        surface_bias_ = {};
         pending_residuals_.reset();
     }
     /// The correction as set or fitted: its region in the camera frame of the frame it was
@@ -246,7 +246,7 @@ private:
     /// pose accepted at `frame`; nullopt when they do not hold it (too few on it, a slide).
     [[nodiscard]] std::optional<Pose> pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const;
     std::optional<PendingResiduals> pending_residuals_;
-    std::vector<float> surface_bias_mm_;
+    SurfaceBiasMap surface_bias_;
 
     TrackingState state_ = TrackingState::searching;
     bool paused_ = false;
