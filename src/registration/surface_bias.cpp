@@ -52,8 +52,7 @@ SurfaceSamples surface_residuals(const IcpTarget& model, const PointCloud& scene
 double SurfaceBiasMap::weight(std::size_t i, const Vec3& ray_model) const {
     if (seen_model.size() != mm.size()) return 1.0;
     const double agree = seen_model[i].dot(ray_model);
-    const double full = std::cos(fade_full_deg * M_PI / 180.0), zero = std::cos(fade_zero_deg * M_PI / 180.0);
-    return std::clamp((agree - zero) / std::max(full - zero, 1e-9), 0.0, 1.0);
+    return std::clamp((agree - fade_cos_zero) / std::max(fade_cos_full - fade_cos_zero, 1e-9), 0.0, 1.0);
 }
 
 SurfaceBiasMap dense_surface_bias_map(const IcpTarget& model, const SurfaceSamples& samples, const SurfaceBiasParams& p) {
@@ -78,8 +77,8 @@ SurfaceBiasMap dense_surface_bias_map(const IcpTarget& model, const SurfaceSampl
     SurfaceBiasMap map;
     map.mm.assign(n, 0.0f);
     if (rays) map.seen_model.assign(n, Vec3::Zero());
-    map.fade_full_deg = p.fade_full_deg;
-    map.fade_zero_deg = p.fade_zero_deg;
+    map.fade_cos_full = std::cos(p.fade_full_deg * M_PI / 180.0);
+    map.fade_cos_zero = std::cos(p.fade_zero_deg * M_PI / 180.0);
     for (std::size_t j = 0; j < n; ++j) {
         double weight = p.prior_weight, total = 0.0;
         Vec3 seen = Vec3::Zero();
