@@ -212,13 +212,17 @@ bool TrackingPipeline::track_from(const PointCloud& scene, const Pose& start, co
     const double dt = kind == StepKind::normal && last_success_
                           ? std::max(0.0, ticks_to_seconds(frame.host_ticks - last_success_->host_ticks))
                           : 0.0;
-    const PoseError step = pose_error(r.T_camera_model, start, model_box_.center());
-    if (step.translation_mm > g.max_speed_mm_s * dt + g.jump_slack_mm ||
-        step.rotation_deg > g.max_rotation_rate_deg_s * dt + g.jump_slack_deg) {
+    if (!within_gate_rates(pose_error(r.T_camera_model, start, model_box_.center()), dt)) {
         out.reason = PoseReason::pose_jump;
         return false;
     }
     return true;
+}
+
+bool TrackingPipeline::within_gate_rates(const PoseError& step, double dt_s) const {
+    const QualityGateParams& g = params_.gate;
+    return step.translation_mm <= g.max_speed_mm_s * dt_s + g.jump_slack_mm &&
+           step.rotation_deg <= g.max_rotation_rate_deg_s * dt_s + g.jump_slack_deg;
 }
 
 bool TrackingPipeline::reachable_since_last_seen(const Frame& frame, const Pose& T_camera_model) const {
@@ -232,41 +236,36 @@ bool TrackingPipeline::reachable_since_last_seen(const Frame& frame, const Pose&
     const Pose now = world ? Pose(*T_wc * T_camera_model) : T_camera_model;
     const Pose then = world ? Pose(*last_success_->T_world_camera * last_success_->T_camera_model)
                             : last_success_->T_camera_model;
-    const PoseError step = pose_error(now, then, model_box_.center());
-    const QualityGateParams& g = params_.gate;
-    return step.translation_mm <= g.max_speed_mm_s * dt + g.jump_slack_mm &&
-           step.rotation_deg <= g.max_rotation_rate_deg_s * dt + g.jump_slack_deg;
+    return within_gate_rates(pose_error(now, then, model_box_.center()), dt);
 }
 
 void TrackingPipeline::map_residuals_onto_model(const Frame& frame, const Pose& T_camera_model) {
     // The tool traced the anatomy where it lay when the fit ran; the first accepted pose says
     // where that surface is on the model (the paper's workflow: correct, then register).
+    const PendingResiduals& r = *pending_residuals_;
     const auto T_wc = T_world_camera(frame);
-    if (pending_residuals_->world && !T_wc) return;  // wait for a frame with the head pose
-    const Pose T_model_ref = pending_residuals_->world ? Pose(T_camera_model.inverse() * T_wc->inverse())
-                                                       : Pose(T_camera_model.inverse());
-    if (const auto T_fit_model = pose_on_tool_points(frame, T_camera_model)) {
-        const PointCloud scene =
-            remove_incidence_bias(*model_target_, pending_residuals_->fit_scene_camera, *T_fit_model, *correction_);
-        const SurfaceSamples samples = surface_residuals(*model_target_, scene, *T_fit_model, correction_->region, 5.0,
-                                                         params_.surface_bias.dense_min_cos);
+    if (r.T_world_camera_fit && !T_wc) return;  // wait for a frame with the head pose
+    // Where this pose puts the model in the fit frame's camera (the head moved since).
+    const Pose T_fit_model = r.T_world_camera_fit ? Pose(r.T_world_camera_fit->inverse() * *T_wc * T_camera_model)
+                                                  : T_camera_model;
+    if (const auto T_fit_model_tools = pose_on_tool_points(T_fit_model)) {
+        const PointCloud scene = remove_incidence_bias(*model_target_, r.fit_scene_camera, *T_fit_model_tools, *correction_);
+        const SurfaceSamples samples = surface_residuals(*model_target_, scene, *T_fit_model_tools, correction_->region,
+                                                         5.0, params_.surface_bias.dense_min_cos);
         surface_bias_ = dense_surface_bias_map(*model_target_, samples, params_.surface_bias);
         pending_residuals_.reset();
         return;
     }
     std::vector<Vec3> at_model;
-    for (const auto& p : pending_residuals_->at) at_model.push_back(T_model_ref * p);
+    for (const auto& p : r.at) at_model.push_back(T_fit_model.inverse() * p);
     surface_bias_ = {};
-    surface_bias_.mm = surface_bias_map(model_target_->cloud(), at_model, pending_residuals_->mm, params_.surface_bias);
+    surface_bias_.mm = surface_bias_map(model_target_->cloud(), at_model, r.mm, params_.surface_bias);
     pending_residuals_.reset();
 }
 
-std::optional<Pose> TrackingPipeline::pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const {
+std::optional<Pose> TrackingPipeline::pose_on_tool_points(const Pose& start) const {
     const PendingResiduals& r = *pending_residuals_;
     if (r.fit_scene_camera.empty() || r.tool_camera.size() < 20) return std::nullopt;
-    const auto T_wc = T_world_camera(frame);
-    const Pose start = r.T_world_camera_fit && T_wc ? Pose(r.T_world_camera_fit->inverse() * *T_wc * T_camera_model)
-                                                    : T_camera_model;
     PointCloud tool;
     tool.points = r.tool_camera;
     IcpParams ip = refinement_params();
@@ -457,13 +456,9 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
         PendingResiduals r;
         r.at = fit.residual_at;
         r.mm = fit.residual_mm;
-        if (const auto T_wc = T_world_camera(frame)) {
-            for (auto& p : r.at) p = *T_wc * p;
-            r.world = true;
-        }
+        r.T_world_camera_fit = T_world_camera(frame);
         if (params_.correction_surface_map_from_frame) {
             r.fit_scene_camera = corrected(scene_cloud(frame, 1, true), std::nullopt);
-            r.T_world_camera_fit = T_world_camera(frame);
             r.tool_camera = tool_camera;
         }
         pending_residuals_ = std::move(r);

@@ -7,7 +7,6 @@
 // Or every pixel of a frame samples it, against the model placed where the tool points alone
 // put it (surface_residuals, dense_surface_bias_map).
 // No I/O.
-#include <cmath>
 #include <vector>
 
 #include "easyreg/core/roi.hpp"
@@ -41,7 +40,8 @@ struct SurfaceBiasMap {
     std::vector<float> mm;         ///< one per model point; + = the sensor still reads too far
     std::vector<Vec3> seen_model;  ///< the mean ray each value was measured along (model frame,
                                    ///< unit; zero where none); empty: it holds from every view
-    double fade_cos_full = std::cos(30.0 * M_PI / 180.0), fade_cos_zero = 0.5;  ///< cos of the fade's angles
+    /// The cosines of SurfaceBiasParams' fade angles (dense_surface_bias_map sets them).
+    double fade_cos_full = 1.0, fade_cos_zero = 0.0;
     [[nodiscard]] bool empty() const { return mm.empty(); }
     /// How much of point `i`'s value a ray along `ray_model` (unit, model frame) takes: 1 within
     /// the fade's full angle of the ray it was measured along, falling linearly in cos to 0 at its zero angle.

@@ -226,25 +226,25 @@ private:
     std::optional<Region> correction_region_model_;
     std::optional<Pose> last_accepted_pose_;  ///< T_camera_model of the last accepted frame
     std::optional<std::string> correction_refused_;
-    /// The last fit's residuals, world frame when the frame had the head pose (else camera),
-    /// waiting for a pose to map them onto the model; then the map, one value per model point.
+    /// The last fit's residuals and what the frame-wide map needs, waiting for a pose to place
+    /// them on the model; then the map, one value per model point.
     struct PendingResiduals {
-        std::vector<Vec3> at;
+        std::vector<Vec3> at;  ///< the fit frame's camera frame, as every field here
         std::vector<double> mm;
-        bool world = false;
-        /// The fit frame's points in the user's region, every pixel, the correction applied
-        /// (that frame's camera frame), its head pose, and the tool points in its camera frame:
-        /// the model placed on the tool points says every pixel's error, not only theirs.
+        std::optional<Pose> T_world_camera_fit;  ///< the fit frame's head pose, when it had one
+        /// The fit frame's points in the user's region, every pixel, the correction applied, and
+        /// the tool points: the model placed on the tool points says every pixel's error.
         PointCloud fit_scene_camera;
-        std::optional<Pose> T_world_camera_fit;
         std::vector<Vec3> tool_camera;
     };
+    /// Whether a step of `step` in `dt_s` is within the gate's speed and rotation rate (+ slack).
+    [[nodiscard]] bool within_gate_rates(const PoseError& step, double dt_s) const;
     /// Whether the anatomy could have moved from its last accepted pose to `T_camera_model`
     /// (at `frame`) within the gate's speed and rotation rate; true when it was never seen.
     [[nodiscard]] bool reachable_since_last_seen(const Frame& frame, const Pose& T_camera_model) const;
-    /// The model placed on the pending fit's tool points (its frame's T_camera_model), from a
-    /// pose accepted at `frame`; nullopt when they do not hold it (too few on it, a slide).
-    [[nodiscard]] std::optional<Pose> pose_on_tool_points(const Frame& frame, const Pose& T_camera_model) const;
+    /// The model placed on the pending fit's tool points (the fit frame's T_camera_model), from
+    /// `start` in that frame; nullopt when they do not hold it (too few on it, a slide).
+    [[nodiscard]] std::optional<Pose> pose_on_tool_points(const Pose& start) const;
     std::optional<PendingResiduals> pending_residuals_;
     SurfaceBiasMap surface_bias_;
 
