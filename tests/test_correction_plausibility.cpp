@@ -31,6 +31,17 @@ TEST(CorrectionPlausibility, MaterialBiasesPassAndWhatNoSensorDoesIsRefused) {
     EXPECT_TRUE(implausible_correction(fit_with(6.0, 5.0, 0.3)).has_value());   // offset and t add up
     EXPECT_TRUE(implausible_correction(fit_with(6.0, 0.0, 3.5)).has_value());   // the points fit no surface
     EXPECT_TRUE(implausible_correction(fit_with(6.0, 0.0, 0.3, 30)).has_value());  // most found no surface
+    // Judged on the pairs facing the camera where the fit has them: grazing pairs' window
+    // medians are the pairing's error, and alone they must not refuse a correction.
+    DepthCorrectionFit grazing_far = fit_with(6.0, 0.0, 2.4);
+    grazing_far.residual_mm.assign(60, 0.8);
+    grazing_far.residual_mm.insert(grazing_far.residual_mm.end(), 20, -1.1);
+    EXPECT_FALSE(implausible_correction(grazing_far).has_value());
+    DepthCorrectionFit facing_far = fit_with(6.0, 0.0, 0.5);
+    facing_far.residual_mm.assign(60, -2.6);
+    const auto scattered = implausible_correction(facing_far);
+    ASSERT_TRUE(scattered.has_value());
+    EXPECT_NE(scattered->find("2.6 mm (median)"), std::string::npos) << *scattered;
     DepthCorrectionFit tilted = fit_with(6.0, 0.0, 0.3);
     tilted.correction.T_corrected_measured.linear() = Eigen::AngleAxisd(0.1, Vec3::UnitX()).toRotationMatrix();
     EXPECT_TRUE(implausible_correction(tilted).has_value());  // 5.7 deg

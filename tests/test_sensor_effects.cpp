@@ -9,7 +9,9 @@
 
 #include "easyreg/core/model_prep.hpp"
 #include "easyreg/core/raycast.hpp"
+#include "easyreg/registration/correction_plausibility.hpp"
 #include "easyreg/registration/depth_correction.hpp"
+#include "easyreg/sim/scenario_suite.hpp"
 #include "easyreg/sim/simulated_headset.hpp"
 #include "easyreg/core/stats.hpp"
 #include "easyreg/io/mesh_io.hpp"
@@ -245,6 +247,37 @@ TEST(SensorEffects, TheCorrectionRecoversTheBiasAtNormalIncidenceAndItsGrowthWit
                 flat.correction.incidence_mm);
     EXPECT_NEAR(flat.correction.range_offset_mm, 6.0, 0.5);
     EXPECT_NEAR(flat.correction.incidence_mm, 0.0, 0.7);
+}
+
+TEST(SensorEffects, GrazingPairsNeitherShiftNorRefuseTheCorrection) {
+    // The vertebra from 300 mm on the realistic sensor, three draws of the sensor and the
+    // user's tool points: the bias is along the rays, so the fitted t stays near zero. Fitted on
+    // every pair, the grazing ones (whose window medians under-read the incidence term at their
+    // tilt) pulled t 0.4 / 1.1 / 2.2 mm along the rays, and on draw 3 the correction was refused
+    // (2.1 mm median residual), leaving tracking 7 mm off.
+    const TriangleMesh mesh = read_mesh(test::shared_data("vertebra_L3_vhm.ply"));
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const auto& cam = test::ahat_camera();
+    for (int draw = 1; draw <= 3; ++draw) {
+        sim::NamedScenario ns = sim::suite_scenario("close", mesh);
+        ns.scenario.seed = static_cast<std::uint64_t>(draw);
+        const sim::Simulator simulator(mesh, cam, ns.scenario);
+        const sim::SimulatedFrame first = simulator.render(0);
+        net::SimulatedHeadsetOptions o;
+        o.seed = static_cast<std::uint64_t>(6 + draw);
+        const net::SimulatedUserInputs in = net::simulated_user_inputs(simulator, first, model, cam, o);
+        const Pose T_camera_world = ns.scenario.T_world_camera(0.0).inverse();
+        std::vector<Vec3> tool_camera;
+        for (const auto& p : in.tool_points->points_mm) tool_camera.push_back(T_camera_world * p);
+        const DepthCorrectionFit fit = fit_depth_correction_along_rays(first.frame, cam, tool_camera, {}, {});
+        const double t_mm = fit.correction.T_corrected_measured.translation().norm();
+        std::printf("draw %d: offset %.2f mm, incidence %.2f mm, |t| %.2f mm, %d pairs, residual median %.2f mm\n",
+                    draw, fit.correction.range_offset_mm, fit.correction.incidence_mm, t_mm, fit.paired,
+                    fit.after.median_mm());
+        EXPECT_LT(t_mm, 0.5) << "draw " << draw;
+        const auto why = implausible_correction(fit);
+        EXPECT_FALSE(why.has_value()) << "draw " << draw << ": " << why.value_or("");
+    }
 }
 
 }  // namespace

@@ -3,10 +3,16 @@
 #include <cmath>
 #include <cstdio>
 
+#include "easyreg/core/stats.hpp"
 #include "easyreg/core/types.hpp"
 
 namespace easyreg {
 namespace {
+
+double median_abs(std::vector<double> v) {
+    for (double& x : v) x = std::abs(x);
+    return median(v);
+}
 
 std::string mm(double v) {
     char b[32];
@@ -32,9 +38,15 @@ std::optional<std::string> implausible_correction(const DepthCorrectionFit& fit,
     if (fit.tool_points > 0 && fit.paired < limits.min_paired_fraction * fit.tool_points)
         return "only " + std::to_string(fit.paired) + " of " + std::to_string(fit.tool_points) +
                " tool points lie near the measured surface";
-    if (!fit.after.distance_mm.empty() && fit.after.median_mm() > limits.max_residual_mm)
-        return "the tool points still lie " + mm(fit.after.median_mm()) + " mm (median) from the corrected surface, more than " +
-               mm(limits.max_residual_mm) + " mm: they do not trace one surface";
+    // Judged where the fit could measure: a grazing pair's window median is the pairing's
+    // error, not the tracing's (depth_correction.cpp), so those pairs say nothing about whether
+    // the tool points traced one surface.
+    const bool facing = !fit.residual_mm.empty();
+    const double residual = facing ? median_abs(fit.residual_mm) : fit.after.median_mm();
+    if ((facing || !fit.after.distance_mm.empty()) && residual > limits.max_residual_mm)
+        return "the tool points still lie " + mm(residual) + " mm (median) from the corrected surface" +
+               (facing ? " where it faces the camera" : "") + ", more than " + mm(limits.max_residual_mm) +
+               " mm: they do not trace one surface";
     return std::nullopt;
 }
 

@@ -259,9 +259,23 @@ DepthCorrectionFit fit_depth_correction_along_rays(const Frame& frame, const Cam
         const double extra_mm = c.incidence_mm * incidence_x(cos_incidence[i]);
         return Vec3(c.apply(m) - c.T_corrected_measured.linear() * (m.normalized() * extra_mm));
     };
-    std::vector<Vec3> on_rays;
-    for (std::size_t i = 0; i < measured.size(); ++i) on_rays.push_back(along_ray(i));  // T is identity so far
-    c.T_corrected_measured = correction_from_pairs(on_rays, tool, p.fit_rotation);
+    // (R, t) from the pairs the incidence term was fitted on where there are enough: a grazing
+    // pair's window median under-reads the term extrapolated to its tilt, and their mean pulled
+    // t 2.2 mm along the rays on a vertebra close up (docs/tracking.md).
+    std::vector<Vec3> on_rays, on_tool;
+    const auto fitted_on = [&, &cos_incidence = cos_incidence](std::size_t i) {
+        return cos_incidence[i] >= p.min_incidence_fit_cos;
+    };
+    std::size_t facing = 0;
+    for (std::size_t i = 0; i < measured.size(); ++i) facing += fitted_on(i);
+    const bool facing_only = p.fit_incidence && static_cast<int>(facing) >= p.min_incidence_pairs;
+    for (std::size_t i = 0; i < measured.size(); ++i)
+        if (!facing_only || fitted_on(i)) {
+            on_rays.push_back(along_ray(i));  // T is identity so far
+            on_tool.push_back(tool[i]);
+        }
+    if (facing_only && p.fit_rotation) require_spread_pairs(on_tool);
+    c.T_corrected_measured = correction_from_pairs(on_rays, on_tool, p.fit_rotation);
     for (std::size_t i = 0; i < tool.size(); ++i) {
         fit.before.distance_mm.push_back((measured[i] - tool[i]).norm());
         fit.after.distance_mm.push_back((along_ray(i) - tool[i]).norm());
