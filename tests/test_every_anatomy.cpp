@@ -34,7 +34,9 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 /// model on every draw: reported in docs/benchmarks.md ("Every anatomy"). Since the surface
 /// map is made from every pixel of the fit's frame (2026-12-24), the face, the skull and both
 /// spines at rest meet the targets on the first draw and are held to them like every other
-/// row; the rest are held to what the first draw measured then, +30 % or so, each tighter
+/// row, and since small views are tracked on every pixel (fine_tracking_window_px) the tibia
+/// at rest too (0.39 mm / 0.25 deg) and the vertebra at rest nearly (0.29 mm / 0.46 deg, held
+/// at 0.5 / 0.6: its other draws measure 0.78 and 0.42 deg in-process); the rest are held to what the first draw measured then, +30 % or so, each tighter
 /// than before, except the tibia from 800 mm's rotation: its roll on the first draw went
 /// 0.93 -> 1.42 deg with the frame's map while the second draw's went 4.41 -> 2.18 deg and
 /// its translation 1.16 -> 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in
@@ -43,10 +45,9 @@ struct Gap {
     double mm, deg;
 };
 const std::map<std::string, Gap> kGaps = {
-    {"tibia_left_vhf.ply / static", {0.55, 0.5}},
     {"tibia_left_vhf.ply / moving", {0.7, 0.6}},
     {"tibia_left_vhf.ply / distant", {1.1, 1.6}},
-    {"vertebra_L3_vhm.ply / static", {0.75, 0.95}},
+    {"vertebra_L3_vhm.ply / static", {0.5, 0.6}},
 };
 
 void expect_every_row_meets_the_targets(const nlohmann::json& j, std::size_t rows, const std::string& out) {
@@ -85,8 +86,10 @@ TEST(EveryAnatomy, RegistersAndTracksThroughTheServedPath) {
                              "vertebra_L3_vhm.ply", "bunny.ply"})
         meshes += " '" + test::shared_data(name).string() + "'";
     const auto j = suite(meshes, "static", code, out);
-    EXPECT_EQ(code, 1) << out;  // exit 1 while a row misses a target
     expect_every_row_meets_the_targets(j, 8, out);
+    bool all_meet = true;
+    for (const auto& r : j["rows"]) all_meet = all_meet && r["meets_targets"].get<bool>();
+    EXPECT_EQ(code, all_meet ? 0 : 1) << out;  // exit 1 while a row misses a target
     ASSERT_EQ(j["skipped"].size(), 1u) << out;
 }
 

@@ -2,6 +2,8 @@
 // the noise a plane at a known distance shows.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <Eigen/Eigenvalues>
 
 #include "easyreg/core/frame_cloud.hpp"
@@ -140,6 +142,40 @@ TEST(FrameCloud, GridNormalsFaceTheCameraAndMatchThePlane) {
     mean_dev = mean_dev / static_cast<double>(fc.cloud.size()) * 180.0 / M_PI;
     // Only 1 mm depth quantisation perturbs these normals.
     EXPECT_LT(mean_dev, 6.0) << "mean normal deviation, degrees";
+}
+
+TEST(FrameCloud, EveryPixelWithNormalsFromTwoPixelsAwayKeepsTheStrideTwoNormals) {
+    // Tracking a small view reads every pixel; its normals must be as good as the stride-2
+    // grid's (one pixel apart they are noisier): at the shared pixels they are the same.
+    const auto& cam = test::ahat_camera();
+    auto sc = plane_scenario(450.0);
+    sc.T_world_model_base.linear() = Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()) * sc.T_world_model_base.linear();
+    sim::Simulator simulator(test::square_mesh(2000.0), cam, sc);
+    const auto f = simulator.render(0).frame;
+    FrameCloudParams coarse;
+    coarse.compute_normals = true;
+    coarse.pixel_stride = 2;
+    coarse.region = SphereRegion{Vec3(0, 0, 450), 150};
+    FrameCloudParams fine = coarse, fine_one_apart = coarse;
+    fine.pixel_stride = fine_one_apart.pixel_stride = 1;
+    fine.normal_step_px = 2;
+    const auto c = frame_to_cloud(f, cam, coarse), a = frame_to_cloud(f, cam, fine),
+               one = frame_to_cloud(f, cam, fine_one_apart);
+    ASSERT_GT(a.cloud.size(), 3 * c.cloud.size());
+    std::map<std::pair<int, int>, Vec3> at;
+    for (std::size_t i = 0; i < a.cloud.size(); ++i) at[{a.pixels[i].x(), a.pixels[i].y()}] = a.cloud.normals[i];
+    for (std::size_t i = 0; i < c.cloud.size(); ++i) {
+        const auto it = at.find({c.pixels[i].x(), c.pixels[i].y()});
+        ASSERT_NE(it, at.end());
+        EXPECT_LT((it->second - c.cloud.normals[i]).norm(), 1e-12);
+    }
+    const Vec3 truth = sc.T_world_model_base.linear() * Vec3::UnitZ();
+    const auto mean_deviation_deg = [&](const FrameCloud& fc) {
+        double sum = 0;
+        for (const auto& n : fc.cloud.normals) sum += std::acos(std::min(1.0, std::abs(n.dot(truth))));
+        return sum / static_cast<double>(fc.cloud.size()) * 180.0 / M_PI;
+    };
+    EXPECT_LT(mean_deviation_deg(a), 0.7 * mean_deviation_deg(one)) << "with the depth noise on";
 }
 
 TEST(FrameCloud, RejectsAMismatchedCamera) {

@@ -132,6 +132,29 @@ TEST(Tracking, FirstFrameRegistersOntoTheTruthAndTheNextIsTracked) {
     EXPECT_EQ(p.counters().tracked, before.tracked + 2);
 }
 
+TEST(Tracking, ASmallViewIsTrackedOnEveryPixelForTheWholeTrack) {
+    // fine_tracking_window_px: a model box spanning fewer pixels where it registered reads
+    // every pixel (a vertebra, any anatomy from 800 mm), for the whole track.
+    const auto tracked_points = [](int fine_below_px) {
+        PipelineParams pp;
+        pp.fine_tracking_window_px = fine_below_px;
+        TrackingPipeline p(shared().model, shared().camera, pp);
+        start_tracking(p, shared().frames[0]);
+        std::vector<std::size_t> points;
+        for (int k = 1; k < 6; ++k) {
+            const FrameResult r = p.process(shared().frames[k].frame);
+            expect_on_truth(r, shared().frames[k]);
+            points.push_back(r.scene_points);
+        }
+        return points;
+    };
+    const auto coarse = tracked_points(0), fine = tracked_points(1000000);
+    for (std::size_t k = 0; k < coarse.size(); ++k) {
+        EXPECT_GT(fine[k], 3 * coarse[k]) << "frame " << k + 1;
+        EXPECT_LT(fine[k], 5 * coarse[k]) << "frame " << k + 1;
+    }
+}
+
 // --- The quality gate: every reason, each produced on purpose. ---
 
 /// Between a noise-free frame's RMSE (0.39 mm) and a default one's (0.82 mm). The default

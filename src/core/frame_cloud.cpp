@@ -53,9 +53,11 @@ FrameCloud frame_to_cloud(const Frame& frame, const CameraModel& camera,
                                     std::to_string(camera.width()) + "x" +
                                     std::to_string(camera.height()));
     if (prm.pixel_stride < 1) throw std::invalid_argument("pixel_stride must be >= 1");
+    if (prm.normal_step_px < 0) throw std::invalid_argument("normal_step_px must be >= 0");
 
     FrameCloud out;
     const int s = prm.pixel_stride;
+    const int n = prm.normal_step_px > 0 ? prm.normal_step_px : s;
     const std::size_t expect = frame.pixel_count() / (static_cast<std::size_t>(s) * s);
     out.cloud.points.reserve(expect);
     out.pixels.reserve(expect);
@@ -71,11 +73,11 @@ FrameCloud frame_to_cloud(const Frame& frame, const CameraModel& camera,
             if (!c.ok || !region_contains(prm.region, c.p)) continue;
             if (prm.compute_normals) {
                 Vec3 tu, tv;
-                if (!tangent(c, grid_point(frame, camera, prm, u - s, v),
-                             grid_point(frame, camera, prm, u + s, v), prm.edge_depth_fraction,
+                if (!tangent(c, grid_point(frame, camera, prm, u - n, v),
+                             grid_point(frame, camera, prm, u + n, v), prm.edge_depth_fraction,
                              tu) ||
-                    !tangent(c, grid_point(frame, camera, prm, u, v - s),
-                             grid_point(frame, camera, prm, u, v + s), prm.edge_depth_fraction,
+                    !tangent(c, grid_point(frame, camera, prm, u, v - n),
+                             grid_point(frame, camera, prm, u, v + n), prm.edge_depth_fraction,
                              tv))
                     continue;
                 Vec3 n = tu.cross(tv);

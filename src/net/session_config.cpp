@@ -27,6 +27,7 @@ void read_pipeline(StrictObject p, PipelineParams& c) {
     p.optional("require_confirmed_registration", c.require_confirmed_registration);
     p.optional("registration_pixel_stride", c.registration_pixel_stride, 1, 8);
     p.optional("tracking_pixel_stride", c.tracking_pixel_stride, 1, 8);
+    p.optional("fine_tracking_window_px", c.fine_tracking_window_px, 0, 1000000);
     p.optional("box_margin_mm", c.box_margin_mm, 0.0, 100.0);
     if (p.has("tracking_method")) {
         const auto name = p.require_as<std::string>("tracking_method");

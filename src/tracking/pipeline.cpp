@@ -63,6 +63,7 @@ TrackingPipeline::TrackingPipeline(const PointCloud& model, std::shared_ptr<cons
     model_target_->build_surface_grid();
     global_ = std::make_unique<GlobalRegistration>(model, params_.global);
     model_box_ = bounding_box(model.points);
+    tracking_stride_ = params_.tracking_pixel_stride;
 }
 
 TrackingPipeline::~TrackingPipeline() = default;
@@ -116,14 +117,33 @@ PointCloud TrackingPipeline::corrected(PointCloud cloud, const std::optional<Pos
     return cloud;
 }
 
-PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const {
+std::optional<PixelWindow> TrackingPipeline::tracking_window(const Pose& T_camera_model, int stride) const {
     // The box filter would drop every other pixel's point anyway; reading only these halves
     // the frame's cost (most of it is memory traffic through the unit-ray table). A pixel of
     // stride padding: the window's edge rounds outwards onto the stride grid.
     const auto c = correction_at(T_camera_model);
-    const auto window = model_box_pixel_window(*camera_, model_box_, T_camera_model, params_.box_margin_mm,
-                                               c ? &*c : nullptr, params_.tracking_pixel_stride + 1);
-    return corrected(scene_cloud(frame, params_.tracking_pixel_stride, false, window), T_camera_model);
+    return model_box_pixel_window(*camera_, model_box_, T_camera_model, params_.box_margin_mm, c ? &*c : nullptr,
+                                  stride + 1);
+}
+
+int TrackingPipeline::tracking_stride_at(const Pose& T_camera_model) const {
+    // A few hundred points on a vertebra or a distant view: their noise, not the sensor's
+    // bias, sets the pose (docs/tracking.md).
+    const auto w = tracking_window(T_camera_model, params_.tracking_pixel_stride);
+    if (!w) return params_.tracking_pixel_stride;
+    const long pixels = static_cast<long>(std::max(0, w->u1 - w->u0)) * std::max(0, w->v1 - w->v0);
+    return pixels < params_.fine_tracking_window_px ? 1 : params_.tracking_pixel_stride;
+}
+
+PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose& T_camera_model) const {
+    FrameCloudParams fp;
+    fp.window = tracking_window(T_camera_model, tracking_stride_);
+    fp.pixel_stride = tracking_stride_;
+    // Normals one pixel apart are noisier than the stride-2 grid's, and at 5 fps they let
+    // wrong frames through the gate (docs/tracking.md).
+    fp.normal_step_px = std::max(tracking_stride_, params_.tracking_pixel_stride);
+    fp.compute_normals = true;
+    return corrected(frame_to_cloud(frame, *camera_, fp).cloud, T_camera_model);
 }
 
 PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only,
@@ -353,6 +373,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
                     : r.ill_conditioned                          ? PoseReason::ill_conditioned
                                                                  : PoseReason::few_inliers);
     if (!reachable_since_last_seen(frame, r.T_camera_model)) return fail(PoseReason::pose_jump);
+    tracking_stride_ = tracking_stride_at(r.T_camera_model);
     const PointCloud tracking_scene = tracking_scene_near(frame, r.T_camera_model);
     if (!track_from(tracking_scene, r.T_camera_model, frame, out, StepKind::handover)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;

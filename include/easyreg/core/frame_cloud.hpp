@@ -28,6 +28,9 @@ struct FrameCloudParams {
     /// Points whose neighbours are missing or across a depth edge have no surface to speak of
     /// and are dropped when normals are requested.
     bool compute_normals = false;
+    /// The normals' neighbours this many pixels away; 0: one stride. Every pixel's points with
+    /// normals from two pixels away keep the stride-2 grid's normal noise.
+    int normal_step_px = 0;
     /// Neighbours further apart in depth than this fraction of the depth are an edge, not a
     /// surface (flying pixels live there).
     double edge_depth_fraction = 0.03;

@@ -54,6 +54,11 @@ inline GlobalRegistrationParams deterministic_global_params() { return GlobalReg
 struct PipelineParams {
     int registration_pixel_stride = 1;  ///< registration scene: every pixel of the region
     int tracking_pixel_stride = 2;      ///< tracking: every 2nd pixel (frame → cloud 1.8 vs 19 ms)
+    /// A track whose model box spans fewer pixels than this where it was registered (a small
+    /// or distant anatomy) reads every pixel, its normals still from tracking_pixel_stride
+    /// apart; 0: never. Kept until the next registration, so the support the gate compares
+    /// is counted on one grid.
+    int fine_tracking_window_px = 12000;
     double box_margin_mm = 5.0;         ///< the paper's AABB filter grown by this much
     IcpMethod tracking_method = IcpMethod::robust_point_to_plane;  ///< best tracking score (docs/icp.md)
     int lost_after_failures = 3;  ///< consecutive failed frames before global re-registration
@@ -190,6 +195,11 @@ private:
     /// The frame's points (camera frame, mm), not yet corrected: see corrected().
     [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only,
                                          const std::optional<PixelWindow>& window = std::nullopt) const;
+    /// The pixels that can see the model's box at `T_camera_model` on a grid of `stride`
+    /// (nullopt: the whole frame, part of the box is outside the image).
+    [[nodiscard]] std::optional<PixelWindow> tracking_window(const Pose& T_camera_model, int stride) const;
+    /// The stride a track registered at `T_camera_model` reads (fine_tracking_window_px).
+    [[nodiscard]] int tracking_stride_at(const Pose& T_camera_model) const;
     /// `cloud` with the depth correction applied as it stands at `T_camera_model` (correction_at).
     [[nodiscard]] PointCloud corrected(PointCloud cloud, const std::optional<Pose>& T_camera_model) const;
     /// The tracking scene: only the pixels that can see the model's box at `T_camera_model`.
@@ -254,6 +264,7 @@ private:
     std::optional<Accepted> last_success_;
     std::optional<Pose> registration_pose_;
     double registration_support_ = 0.0;  ///< inliers of the registration frame
+    int tracking_stride_ = 2;            ///< this track's pixel stride, chosen at its registration
     int failures_ = 0;
     std::optional<ModelVelocity> velocity_;
     PipelineCounters counters_;
