@@ -118,49 +118,54 @@ TEST(FrameCloud, StrideRegionAndPixelsAreConsistent) {
     }
 }
 
-TEST(FrameCloud, GridNormalsFaceTheCameraAndMatchThePlane) {
-    const auto& cam = test::ahat_camera();
+/// A plane 450 mm away tilted 30 degrees about x, and its true normal.
+struct TiltedPlane {
+    Frame frame;
+    Vec3 normal;
+};
+TiltedPlane tilted_plane(bool depth_noise) {
     auto sc = plane_scenario(450.0);
-    sc.sensor.depth_noise = false;
-    // Tilt the plane 30 degrees about x.
-    sc.T_world_model_base.linear() =
-        Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()) * sc.T_world_model_base.linear();
-    sim::Simulator simulator(test::square_mesh(2000.0), cam, sc);
-    const auto f = simulator.render(0).frame;
+    sc.sensor.depth_noise = depth_noise;
+    sc.T_world_model_base.linear() = Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()) * sc.T_world_model_base.linear();
+    const sim::Simulator simulator(test::square_mesh(2000.0), test::ahat_camera(), sc);
+    return {simulator.render(0).frame, sc.T_world_model_base.linear() * Vec3::UnitZ()};
+}
+
+double mean_normal_deviation_deg(const PointCloud& cloud, const Vec3& truth) {
+    double sum = 0;
+    for (const auto& n : cloud.normals) sum += std::acos(std::min(1.0, std::abs(n.dot(truth))));
+    return sum / static_cast<double>(cloud.size()) * 180.0 / M_PI;
+}
+
+FrameCloudParams grid_normals_near_the_plane() {
     FrameCloudParams prm;
     prm.compute_normals = true;
     prm.pixel_stride = 2;
     prm.region = SphereRegion{Vec3(0, 0, 450), 150};
-    const auto fc = frame_to_cloud(f, cam, prm);
+    return prm;
+}
+
+TEST(FrameCloud, GridNormalsFaceTheCameraAndMatchThePlane) {
+    const TiltedPlane plane = tilted_plane(false);
+    const auto fc = frame_to_cloud(plane.frame, test::ahat_camera(), grid_normals_near_the_plane());
     ASSERT_TRUE(fc.cloud.has_normals());
-    const Vec3 truth = sc.T_world_model_base.linear() * Vec3::UnitZ();
-    double mean_dev = 0;
-    for (std::size_t i = 0; i < fc.cloud.size(); ++i) {
+    for (std::size_t i = 0; i < fc.cloud.size(); ++i)
         EXPECT_LT(fc.cloud.normals[i].dot(fc.cloud.points[i]), 0.0) << "normal faces away";
-        mean_dev += std::acos(std::min(1.0, std::abs(fc.cloud.normals[i].dot(truth))));
-    }
-    mean_dev = mean_dev / static_cast<double>(fc.cloud.size()) * 180.0 / M_PI;
     // Only 1 mm depth quantisation perturbs these normals.
-    EXPECT_LT(mean_dev, 6.0) << "mean normal deviation, degrees";
+    EXPECT_LT(mean_normal_deviation_deg(fc.cloud, plane.normal), 6.0) << "mean normal deviation, degrees";
 }
 
 TEST(FrameCloud, EveryPixelWithNormalsFromTwoPixelsAwayKeepsTheStrideTwoNormals) {
     // Tracking a small view reads every pixel; its normals must be as good as the stride-2
     // grid's (one pixel apart they are noisier): at the shared pixels they are the same.
     const auto& cam = test::ahat_camera();
-    auto sc = plane_scenario(450.0);
-    sc.T_world_model_base.linear() = Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()) * sc.T_world_model_base.linear();
-    sim::Simulator simulator(test::square_mesh(2000.0), cam, sc);
-    const auto f = simulator.render(0).frame;
-    FrameCloudParams coarse;
-    coarse.compute_normals = true;
-    coarse.pixel_stride = 2;
-    coarse.region = SphereRegion{Vec3(0, 0, 450), 150};
+    const TiltedPlane plane = tilted_plane(true);
+    const FrameCloudParams coarse = grid_normals_near_the_plane();
     FrameCloudParams fine = coarse, fine_one_apart = coarse;
     fine.pixel_stride = fine_one_apart.pixel_stride = 1;
     fine.normal_step_px = 2;
-    const auto c = frame_to_cloud(f, cam, coarse), a = frame_to_cloud(f, cam, fine),
-               one = frame_to_cloud(f, cam, fine_one_apart);
+    const auto c = frame_to_cloud(plane.frame, cam, coarse), a = frame_to_cloud(plane.frame, cam, fine),
+               one = frame_to_cloud(plane.frame, cam, fine_one_apart);
     ASSERT_GT(a.cloud.size(), 3 * c.cloud.size());
     std::map<std::pair<int, int>, Vec3> at;
     for (std::size_t i = 0; i < a.cloud.size(); ++i) at[{a.pixels[i].x(), a.pixels[i].y()}] = a.cloud.normals[i];
@@ -169,13 +174,8 @@ TEST(FrameCloud, EveryPixelWithNormalsFromTwoPixelsAwayKeepsTheStrideTwoNormals)
         ASSERT_NE(it, at.end());
         EXPECT_LT((it->second - c.cloud.normals[i]).norm(), 1e-12);
     }
-    const Vec3 truth = sc.T_world_model_base.linear() * Vec3::UnitZ();
-    const auto mean_deviation_deg = [&](const FrameCloud& fc) {
-        double sum = 0;
-        for (const auto& n : fc.cloud.normals) sum += std::acos(std::min(1.0, std::abs(n.dot(truth))));
-        return sum / static_cast<double>(fc.cloud.size()) * 180.0 / M_PI;
-    };
-    EXPECT_LT(mean_deviation_deg(a), 0.7 * mean_deviation_deg(one)) << "with the depth noise on";
+    EXPECT_LT(mean_normal_deviation_deg(a.cloud, plane.normal), 0.7 * mean_normal_deviation_deg(one.cloud, plane.normal))
+        << "with the depth noise on";
 }
 
 TEST(FrameCloud, RejectsAMismatchedCamera) {
