@@ -36,11 +36,11 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 /// spines at rest meet the targets on the first draw and are held to them like every other
 /// row, and since small views are tracked on every pixel (fine_tracking_window_px) the tibia
 /// at rest too (0.39 mm / 0.25 deg) and the vertebra at rest nearly (0.29 mm / 0.46 deg, held
-/// at 0.5 / 0.6: its other draws measure 0.78 and 0.42 deg in-process); the rest are held to what the first draw measured then, +30 % or so, each tighter
-/// than before, except the tibia from 800 mm's rotation: its roll on the first draw went
-/// 0.93 -> 1.42 deg with the frame's map while the second draw's went 4.41 -> 2.18 deg and
-/// its translation 1.16 -> 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in
-/// docs/benchmarks.md. Registration, no wrong-but-tracking pose and the 1 s hold for all.
+/// at 0.5 / 0.6: its other draws measure 0.78 and 0.42 deg in-process); the rest are held
+/// to what the first draw measured then, +30 % or so, each tighter than before, except the
+/// tibia from 800 mm's rotation: its roll on the first draw went 0.93 -> 1.42 deg with the
+/// frame's map while the second draw's went 4.41 -> 2.18 deg and its translation 1.16 ->
+/// 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in docs/benchmarks.md. Registration, no wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };

@@ -42,8 +42,9 @@ std::optional<std::string> implausible_correction(const DepthCorrectionFit& fit,
     // error, not the tracing's (depth_correction.cpp), so those pairs say nothing about whether
     // the tool points traced one surface.
     const bool facing = !fit.residual_mm.empty();
+    if (!facing && fit.after.distance_mm.empty()) return std::nullopt;
     const double residual = facing ? median_abs(fit.residual_mm) : fit.after.median_mm();
-    if ((facing || !fit.after.distance_mm.empty()) && residual > limits.max_residual_mm)
+    if (residual > limits.max_residual_mm)
         return "the tool points still lie " + mm(residual) + " mm (median) from the corrected surface" +
                (facing ? " where it faces the camera" : "") + ", more than " + mm(limits.max_residual_mm) +
                " mm: they do not trace one surface";

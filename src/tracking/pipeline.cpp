@@ -139,6 +139,7 @@ PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose&
     FrameCloudParams fp;
     fp.window = tracking_window(T_camera_model, tracking_stride_);
     fp.pixel_stride = tracking_stride_;
+    // Grid normals: the normal test keeps the near surface from pairing with the far side.
     // Normals one pixel apart are noisier than the stride-2 grid's, and at 5 fps they let
     // wrong frames through the gate (docs/tracking.md).
     fp.normal_step_px = std::max(tracking_stride_, params_.tracking_pixel_stride);
@@ -146,15 +147,12 @@ PointCloud TrackingPipeline::tracking_scene_near(const Frame& frame, const Pose&
     return corrected(frame_to_cloud(frame, *camera_, fp).cloud, T_camera_model);
 }
 
-PointCloud TrackingPipeline::scene_cloud(const Frame& frame, int stride, bool region_only,
-                                         const std::optional<PixelWindow>& window) const {
+PointCloud TrackingPipeline::region_cloud(const Frame& frame, int stride) const {
+    // No normals: global registration estimates its own on a 4 mm grid (tracking's come from
+    // the pixel grid, tracking_scene_near).
     FrameCloudParams fp;
-    fp.window = window;
     fp.pixel_stride = stride;
-    // Global registration estimates its own normals on a 4 mm grid; tracking uses the pixel
-    // grid's (the normal test keeps the near surface from pairing with the far side).
-    fp.compute_normals = !region_only;
-    if (region_only) fp.region = transform_region(region_, T_camera_region(frame));
+    fp.region = transform_region(region_, T_camera_region(frame));
     return frame_to_cloud(frame, *camera_, fp).cloud;
 }
 
@@ -343,7 +341,7 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     out.registered = true;
     register_requested_ = false;
     ++counters_.registrations;
-    const PointCloud raw = scene_cloud(frame, params_.registration_pixel_stride, true);
+    const PointCloud raw = region_cloud(frame, params_.registration_pixel_stride);
     const PointCloud scene = corrected(raw, std::nullopt);
     out.scene_points = scene.size();
     auto fail = [&](PoseReason why) {
@@ -479,7 +477,7 @@ DepthCorrectionFit TrackingPipeline::fit_correction(const Frame& frame, const st
         r.mm = fit.residual_mm;
         r.T_world_camera_fit = T_world_camera(frame);
         if (params_.correction_surface_map_from_frame) {
-            r.fit_scene_camera = corrected(scene_cloud(frame, 1, true), std::nullopt);
+            r.fit_scene_camera = corrected(region_cloud(frame, 1), std::nullopt);
             r.tool_camera = tool_camera;
         }
         pending_residuals_ = std::move(r);

@@ -60,8 +60,9 @@ struct DepthCorrectionFit {
     int tool_points = 0, paired = 0;
     PointErrors before, after;          ///< the tool points inside the region
     double reduction = 0.0;             ///< 1 − median after / median before
-    /// Each paired tool point (camera frame, mm) with the range error the fitted correction
-    /// left on its ray (mm, + = still read too far): how the bias varies across the surface
+    /// Each paired tool point facing the camera within DepthCorrectionParams::
+    /// min_incidence_fit_cos (camera frame, mm) with the range error the fitted correction left
+    /// on its ray (mm, + = still read too far): how the bias varies across the surface
     /// (easyreg/registration/surface_bias.hpp). Empty from fits that pair by nearest point.
     std::vector<Vec3> residual_at;
     std::vector<double> residual_mm;

@@ -16,8 +16,8 @@ struct CorrectionLimits {
     double max_offset_mm = 10.0;     ///< |range offset| + |t|: the shift at a surface facing the camera
     double max_incidence_mm = 10.0;  ///< the range error's growth with tilt
     double max_rotation_deg = 3.0;
-    /// Median tool-point range error after the correction, over the pairs it was fitted on
-    /// (DepthCorrectionFit::residual_mm; fits without them: `after`).
+    /// Median tool-point range error after the correction, over the pairs facing the camera
+    /// within 60° (DepthCorrectionFit::residual_mm; fits without them: `after`).
     double max_residual_mm = 2.0;
     double min_paired_fraction = 0.5;  ///< tool points that found the measured surface
 };

@@ -192,9 +192,9 @@ private:
         std::int64_t host_ticks;
     };
     [[nodiscard]] Pose T_camera_region(const Frame& frame) const;
-    /// The frame's points (camera frame, mm), not yet corrected: see corrected().
-    [[nodiscard]] PointCloud scene_cloud(const Frame& frame, int stride, bool region_only,
-                                         const std::optional<PixelWindow>& window = std::nullopt) const;
+    /// The frame's points in the user's region (camera frame, mm, no normals), not yet
+    /// corrected: see corrected().
+    [[nodiscard]] PointCloud region_cloud(const Frame& frame, int stride) const;
     /// The pixels that can see the model's box at `T_camera_model` on a grid of `stride`
     /// (nullopt: the whole frame, part of the box is outside the image).
     [[nodiscard]] std::optional<PixelWindow> tracking_window(const Pose& T_camera_model, int stride) const;
