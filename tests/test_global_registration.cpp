@@ -3,6 +3,8 @@
 // table plane, partial view at 300-700 mm), no initial guess.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "easyreg/sim/sensor_model.hpp"
 #include "easyreg/io/mesh_io.hpp"
 #include "easyreg/core/model_prep.hpp"
@@ -78,6 +80,46 @@ TEST(GlobalRegistration, EmptyOrFlatScenesAreRefusedWithAReason) {
     const GlobalResult r = reg.register_scene(table);
     EXPECT_FALSE(r.valid);
     EXPECT_FALSE(r.reason.empty());
+}
+
+// Confirmation across frames: a pose one frame's attempt found stands as an earlier pose on
+// the next frame's scene, so one attempt there that finds it again confirms it; a pose that
+// does not explain the new scene is dropped, not confirmed.
+TEST(GlobalRegistration, AnEarlierFramesPoseIsConfirmedOnlyByAnAttemptThatFindsItAgain) {
+    TriangleMesh mesh = read_mesh(test::shared_data("spine_lumbar_L1-L5_vhm.ply"));
+    orient_outward(mesh);
+    GlobalRegistrationParams one_attempt;
+    one_attempt.max_attempts = 1;  // alone, never confirmed
+    const GlobalRegistration reg(prepare_model_from_mesh(mesh).cloud, one_attempt);
+    bench::TrialSpec spec{Vec3(20, -10, 150), 420.0, 55.0, -80.0, 21};
+    spec.sensor = sim::sensor_preset("classic");
+    const bench::Trial before = bench::make_trial(mesh, test::ahat_camera(), spec);
+    spec.seed = 22;  // the next frame: the same view, a new draw of the sensor's noise
+    const bench::Trial now = bench::make_trial(mesh, test::ahat_camera(), spec);
+    auto on_truth = [&](const Pose& T) {
+        const PoseError e = pose_error(T, now.T_camera_model_truth, now.model_centre);
+        return e.rotation_deg < 2.0 && e.translation_mm < 2.0;
+    };
+
+    const GlobalResult first = reg.register_scene(before.scene_camera);
+    ASSERT_TRUE(first.valid) << first.reason;
+    EXPECT_FALSE(first.confirmed);
+    ASSERT_EQ(first.valid_poses.size(), 1u);
+    EXPECT_EQ(first.valid_poses[0].earlier, -1);
+
+    const GlobalResult again = reg.register_scene(now.scene_camera, {first.T_camera_model});
+    EXPECT_TRUE(again.confirmed) << again.reason;
+    EXPECT_TRUE(on_truth(again.T_camera_model));
+    ASSERT_EQ(again.valid_poses.size(), 1u);
+    EXPECT_EQ(again.valid_poses[0].earlier, 0);
+
+    // 40 mm and 30 degrees away: the polish does not bring it onto the scene.
+    Pose far = first.T_camera_model;
+    far.linear() = Eigen::AngleAxisd(M_PI / 6, Vec3::UnitZ()).toRotationMatrix() * far.linear();
+    far.translation() += Vec3(40, 0, 0);
+    const GlobalResult not_again = reg.register_scene(now.scene_camera, {far});
+    EXPECT_FALSE(not_again.confirmed);
+    for (const ValidPose& v : not_again.valid_poses) EXPECT_EQ(v.earlier, -1);
 }
 
 }  // namespace

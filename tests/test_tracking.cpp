@@ -155,6 +155,32 @@ TEST(Tracking, ASmallViewIsTrackedOnEveryPixelForTheWholeTrack) {
     }
 }
 
+TEST(Tracking, APoseOneFramesAttemptFoundIsConfirmedByTheNextFramesAttempt) {
+    // registration_memory_s: a pose that validated on a registration frame stands on the next
+    // one (in the world frame), so with one attempt per frame, which alone never confirms,
+    // the second frame confirms it; without the memory, or with it shorter than a frame
+    // period, no frame does.
+    const auto first_tracked = [](double memory_s) {
+        PipelineParams pp;
+        pp.global.max_attempts = 1;
+        pp.registration_memory_s = memory_s;
+        TrackingPipeline p(shared().model, shared().camera, pp);
+        for (int k = 0; k < 6; ++k) {
+            const FrameResult r = p.process(shared().frames[k].frame);
+            EXPECT_TRUE(r.registered) << "frame " << k;
+            if (r.pose_valid) {
+                expect_on_truth(r, shared().frames[k]);
+                return k;
+            }
+            EXPECT_EQ(r.reason, PoseReason::registration_failed) << reason_name(r.reason);
+        }
+        return -1;
+    };
+    EXPECT_EQ(first_tracked(1.0), 1);
+    EXPECT_EQ(first_tracked(0.0), -1);
+    EXPECT_EQ(first_tracked(0.01), -1);  // frames are 22 ms apart
+}
+
 // --- The quality gate: every reason, each produced on purpose. ---
 
 /// Between a noise-free frame's RMSE (0.39 mm) and a default one's (0.82 mm). The default

@@ -25,6 +25,7 @@ void read_pipeline(StrictObject p, PipelineParams& c) {
     p.optional("correction_max_incidence_mm", c.correction_limits.max_incidence_mm, 1.0, 30.0);
     p.optional("correction_max_residual_mm", c.correction_limits.max_residual_mm, 0.5, 10.0);
     p.optional("require_confirmed_registration", c.require_confirmed_registration);
+    p.optional("registration_memory_s", c.registration_memory_s, 0.0, 10.0);
     p.optional("registration_pixel_stride", c.registration_pixel_stride, 1, 8);
     p.optional("tracking_pixel_stride", c.tracking_pixel_stride, 1, 8);
     p.optional("fine_tracking_window_px", c.fine_tracking_window_px, 0, 1000000);

@@ -139,11 +139,11 @@ Correspondences GlobalRegistration::match(const FeatureCloud& scene) const {
     std::iota(all.begin(), all.end(), 0);
     std::vector<const Knn*> of(knn.size());
     for (std::size_t s = 0; s < knn.size(); ++s) of[s] = &knn[s];
-    return match_with(scene, all, of);
+    return match_with(scene, all, of, params_.matching.max_correspondences);
 }
 
 Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const std::vector<std::size_t>& subset,
-                                               const std::vector<const Knn*>& knn_of) const {
+                                               const std::vector<const Knn*>& knn_of, int cap) const {
     const auto& mp = params_.matching;
     const FeatureCloud& model = impl_->model;
     Correspondences out;
@@ -198,7 +198,7 @@ Correspondences GlobalRegistration::match_with(const FeatureCloud& scene, const 
     std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     std::set<std::pair<int, int>> seen;  // one model point may be described from several views
     for (const auto& [w, c] : ranked) {
-        if (static_cast<int>(out.model.size()) >= mp.max_correspondences) break;
+        if (static_cast<int>(out.model.size()) >= cap) break;
         const auto& cd = cands[c];
         if (!seen.emplace(model.keypoints[cd.m], cd.s).second) continue;
         out.model.push_back(model.cloud.points[model.keypoints[cd.m]]);
@@ -316,19 +316,23 @@ double GlobalRegistration::search_descriptors(SceneContext& ctx, int first, int 
     return ms_since(t0) / std::max(1, last - first);
 }
 
-GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) const {
+GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points,
+                                                const std::vector<Pose>& earlier_T_camera_model) const {
     const auto t_start = Clock::now();
     GlobalResult out;
     StageTimings sum;  // every attempt's time counts
+    SceneContext ctx;
+    FeatureCloud& all = ctx.features;
+    all = describe_scene(scene_points, &sum);
+    // Every distinct valid pose so far, and which earlier pose it was polished from (-1: none).
+    std::vector<std::pair<GlobalResult, int>> valid;
     auto finish = [&](GlobalResult r) {
         sum.symmetry_ms = r.timings.symmetry_ms;  // spent on the chosen result after the attempts
         sum.total_ms = ms_since(t_start);
         r.timings = sum;
+        for (const auto& [v, earlier] : valid) r.valid_poses.push_back({v.T_camera_model, v.overlap, earlier});
         return r;
     };
-    SceneContext ctx;
-    FeatureCloud& all = ctx.features;
-    all = describe_scene(scene_points, &sum);
     const int pools = std::max(1, params_.keypoint_pools);
     if (static_cast<int>(all.keypoints.size()) < 10 * pools) {
         out.reason = "the region has too few points for features (" + std::to_string(all.cloud.size()) +
@@ -339,10 +343,29 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
     ctx.target = std::make_unique<IcpTarget>(all.cloud);
 
     // Attempts on different keypoint subsets (each still a curvature-weighted sample). A valid
-    // pose is confirmed by a second attempt that finds the same pose; two valid poses that
+    // pose is confirmed by a second attempt, or an earlier frame's pose, that finds the same
+    // pose, unless another valid pose explains the scene clearly better; two valid poses that
     // disagree are resolved by clearly better overlap, or reported as ambiguous.
     const Vec3 centre = bounding_box(impl_->model.cloud.points).center();
-    std::vector<GlobalResult> valid;
+    const double margin = params_.validation.ambiguity_margin;
+    auto same_as = [&](const GlobalResult& r) {
+        return std::find_if(valid.begin(), valid.end(),
+                            [&](const auto& v) { return same_pose(v.first.T_camera_model, r.T_camera_model, centre); });
+    };
+    auto clearly_beaten = [&](const GlobalResult& r) {
+        return std::any_of(valid.begin(), valid.end(), [&](const auto& v) {
+            return v.first.overlap > r.overlap + margin && !same_pose(v.first.T_camera_model, r.T_camera_model, centre);
+        });
+    };
+    if (params_.require_confirmation)
+        for (std::size_t e = 0; e < earlier_T_camera_model.size(); ++e) {
+            GlobalResult r = revalidate(ctx, earlier_T_camera_model[e]);
+            add_timings(sum, r.timings);
+            if (!r.valid) continue;
+            const auto same = same_as(r);
+            if (same == valid.end()) valid.emplace_back(std::move(r), static_cast<int>(e));
+            else if (r.overlap > same->first.overlap) *same = {std::move(r), static_cast<int>(e)};
+        }
     GlobalResult best_invalid;
     ctx.knn.resize(all.keypoints.size());
     // Attempts run two at a time, one per core, and are then taken in order exactly as one at
@@ -365,20 +388,24 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
             best_invalid.attempts = k + 1;
             continue;
         }
-        for (const auto& v : valid)
-            if (same_pose(v.T_camera_model, r.T_camera_model, centre)) {
-                GlobalResult agreed = v.overlap >= r.overlap ? v : r;
-                agreed.attempts = k + 1;
-                agreed.confirmed = true;
-                if (params_.check_symmetry) check_symmetric_poses(ctx, agreed);
-                return finish(std::move(agreed));
+        const auto same = same_as(r);
+        if (same == valid.end()) {
+            valid.emplace_back(std::move(r), -1);
+            if (!params_.require_confirmation && valid.size() == 1) {
+                GlobalResult first = valid.back().first;
+                first.attempts = k + 1;
+                if (params_.check_symmetry) check_symmetric_poses(ctx, first);
+                return finish(std::move(first));
             }
-        valid.push_back(std::move(r));
-        if (!params_.require_confirmation && valid.size() == 1) {
-            valid.back().attempts = k + 1;
-            if (params_.check_symmetry) check_symmetric_poses(ctx, valid.back());
-            return finish(std::move(valid.back()));
+            continue;
         }
+        if (r.overlap > same->first.overlap) same->first = std::move(r);
+        if (clearly_beaten(same->first)) continue;  // another pose may yet be confirmed
+        GlobalResult agreed = same->first;
+        agreed.attempts = k + 1;
+        agreed.confirmed = true;
+        if (params_.check_symmetry) check_symmetric_poses(ctx, agreed);
+        return finish(std::move(agreed));
     }
     if (valid.empty()) {
         // A pose the solver accepted but the scene did not may be a symmetric flip of the
@@ -391,19 +418,20 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points) 
             check_symmetric_poses(ctx, r);
             if (r.valid && r.overlap > before && r.overlap >= params_.validation.min_overlap) {
                 r.reason.clear();
+                valid.emplace_back(r, -1);
                 return finish(std::move(r));
             }
         }
         return finish(std::move(best_invalid));
     }
-    std::sort(valid.begin(), valid.end(), [](const auto& a, const auto& b) { return a.overlap > b.overlap; });
-    GlobalResult chosen = valid.front();
-    chosen.attempts = std::max(1, params_.max_attempts);
-    if (valid.size() > 1 && valid[0].overlap - valid[1].overlap < params_.validation.ambiguity_margin) {
+    std::sort(valid.begin(), valid.end(), [](const auto& a, const auto& b) { return a.first.overlap > b.first.overlap; });
+    GlobalResult chosen = valid.front().first;
+    chosen.attempts = max_attempts;
+    if (valid.size() > 1 && valid[0].first.overlap - valid[1].first.overlap < margin) {
         chosen.valid = false;
         chosen.reason = "ambiguous: different poses explain the scene about equally well (overlap " +
-                        std::to_string(valid[0].overlap).substr(0, 4) + " vs " +
-                        std::to_string(valid[1].overlap).substr(0, 4) + "); a symmetric view? mark a tighter region";
+                        std::to_string(valid[0].first.overlap).substr(0, 4) + " vs " +
+                        std::to_string(valid[1].first.overlap).substr(0, 4) + "); a symmetric view? mark a tighter region";
     }
     if (chosen.valid && params_.check_symmetry) check_symmetric_poses(ctx, chosen);
     return finish(std::move(chosen));
@@ -511,7 +539,12 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
     std::vector<const Knn*> knn;
     for (std::size_t i : subset) knn.push_back(&*ctx.knn[i]);  // searched before the attempt ran
     auto t0 = Clock::now();
-    const Correspondences c = match_with(ctx.features, subset, knn);
+    // Some attempts keep only the strongest matches: where the weaker ones form a wrong clique
+    // (the lumbar spine's repeated vertebrae), those attempts still find the right one.
+    const MatchingParams& mp = params_.matching;
+    const bool narrow = mp.narrow_every > 0 && attempt_index % mp.narrow_every == mp.narrow_every - 1;
+    const int cap = narrow ? mp.narrow_correspondences : mp.max_correspondences;
+    const Correspondences c = match_with(ctx.features, subset, knn, cap);
     r.timings.matching_ms = ms_since(t0) + knn_ms;
     r.correspondences = static_cast<int>(c.model.size());
 
@@ -542,6 +575,22 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
                       std::to_string(static_cast<int>(100 * params_.validation.min_overlap)) + " %)");
     r.valid = true;
     r.timings.total_ms = ms_since(t_start);
+    return r;
+}
+
+GlobalResult GlobalRegistration::revalidate(const SceneContext& ctx, const Pose& T_camera_model) const {
+    const auto t0 = Clock::now();
+    GlobalResult r;
+    r.T_camera_model = r.T_camera_model_coarse = T_camera_model;
+    const IcpResult icp = polish(ctx, T_camera_model, params_.refinement);
+    r.T_camera_model = icp.T_target_source;
+    r.rmse_mm = icp.rmse_mm;
+    r.timings.refinement_ms = ms_since(t0);
+    const auto t1 = Clock::now();
+    r.overlap = impl_->overlap_with(ctx.target->neighbors(), ctx.box, r.T_camera_model, params_);
+    r.timings.validation_ms = ms_since(t1);
+    r.valid = r.overlap >= params_.validation.min_overlap;
+    r.timings.total_ms = ms_since(t0);
     return r;
 }
 

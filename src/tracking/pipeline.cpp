@@ -78,6 +78,7 @@ void TrackingPipeline::set_camera(std::shared_ptr<const CameraModel> camera) {
 void TrackingPipeline::set_region(const Region& region, RegionFrame frame) {
     region_ = region;
     region_frame_ = frame;
+    earlier_poses_.clear();  // they validated on another region's scene
 }
 
 void TrackingPipeline::reset() {
@@ -85,6 +86,7 @@ void TrackingPipeline::reset() {
     last_success_.reset();
     last_accepted_pose_.reset();
     registration_pose_.reset();
+    earlier_poses_.clear();
     velocity_.reset();
     failures_ = 0;
     register_requested_ = false;
@@ -350,7 +352,9 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
         ++counters_.registrations_failed;
     };
     if (static_cast<int>(scene.size()) < params_.gate.min_scene_points) return fail(PoseReason::too_few_points);
-    const GlobalResult g = global_->register_scene(scene);
+    const auto [earlier, found_ticks] = earlier_poses_at(frame);
+    const GlobalResult g = global_->register_scene(scene, earlier);
+    remember_valid_poses(frame, g, found_ticks);
     if (!g.valid || (params_.require_confirmed_registration && !g.confirmed)) {
         out.T_camera_model = g.T_camera_model;  // the best candidate, for the picture of a refusal
         return fail(PoseReason::registration_failed);
@@ -376,10 +380,37 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     if (!track_from(tracking_scene, r.T_camera_model, frame, out, StepKind::handover)) return fail(out.reason);
     registration_pose_ = out.T_camera_model;
     registration_support_ = out.inlier_fraction * static_cast<double>(out.scene_points);
+    earlier_poses_.clear();  // a track starts: the next registration is a new search
     last_success_.reset();  // a new track starts here: no velocity across the registration
     velocity_.reset();
     out.registration_ms = ms_since(t0);
     accept(frame, out);
+}
+
+std::pair<std::vector<Pose>, std::vector<std::int64_t>> TrackingPipeline::earlier_poses_at(const Frame& frame) const {
+    std::pair<std::vector<Pose>, std::vector<std::int64_t>> out;
+    const auto T_wc = T_world_camera(frame);
+    for (const EarlierPose& e : earlier_poses_) {
+        const double age_s = ticks_to_seconds(frame.host_ticks - e.found_ticks);
+        if (age_s < 0.0 || age_s > params_.registration_memory_s || e.in_world != T_wc.has_value()) continue;
+        out.first.push_back(e.in_world ? Pose(T_wc->inverse() * e.T_reference_model) : e.T_reference_model);
+        out.second.push_back(e.found_ticks);
+    }
+    return out;
+}
+
+void TrackingPipeline::remember_valid_poses(const Frame& frame, const GlobalResult& g,
+                                            const std::vector<std::int64_t>& found_ticks) {
+    constexpr std::size_t kMaxEarlierPoses = 4;  // each costs a polish on the next frame
+    earlier_poses_.clear();
+    if (params_.registration_memory_s <= 0.0) return;
+    std::vector<ValidPose> best = g.valid_poses;
+    std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a.overlap > b.overlap; });
+    if (best.size() > kMaxEarlierPoses) best.resize(kMaxEarlierPoses);
+    const auto T_wc = T_world_camera(frame);
+    for (const ValidPose& v : best)
+        earlier_poses_.push_back({T_wc ? Pose(*T_wc * v.T_camera_model) : v.T_camera_model, T_wc.has_value(),
+                                  v.earlier >= 0 ? found_ticks[static_cast<std::size_t>(v.earlier)] : frame.host_ticks});
 }
 
 void TrackingPipeline::track(const Frame& frame, FrameResult& out, StepKind kind) {

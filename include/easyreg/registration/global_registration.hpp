@@ -19,7 +19,12 @@ struct MatchingParams {
     double ratio = 1.0;                    ///< Lowe ratio d1/d2 (1 = off)
     bool mutual = false;                   ///< keep only mutual nearest neighbours
     int top_k = 3;                         ///< model matches per scene keypoint
-    int max_correspondences = 600;         ///< keep the best by weight
+    int max_correspondences = 1200;        ///< keep the best by weight
+    /// Every `narrow_every`-th attempt (the 2nd, 4th, …; 0: none) keeps only this many of the
+    /// best: the weaker matches raise the head skin's confirmations but form a wrong clique on
+    /// some views, where the narrow attempts still find the right one.
+    int narrow_correspondences = 600;
+    int narrow_every = 2;
     float search_epsilon = 0.5f;           ///< approximate descriptor search (0 = exact)
 };
 
@@ -102,14 +107,15 @@ struct GlobalRegistrationParams {
     int refinement_points = 1000;      ///< model points the polish uses (evenly strided)
     /// Scene keypoints and descriptors are computed once, `keypoint_pools` × max_keypoints of
     /// them; each attempt matches a different random subset of max_keypoints (at most 3/4 of
-    /// them). A valid pose must be confirmed by a second attempt finding the same pose (within
-    /// 5 deg and 5 mm); up to `max_attempts`.
+    /// them). A valid pose must be confirmed by a second attempt, or an earlier frame's pose,
+    /// finding the same pose (within 5 deg and 5 mm) while no other valid pose explains the
+    /// scene clearly better (by `validation.ambiguity_margin`); up to `max_attempts`.
     int keypoint_pools = 2;
     /// Try the pose turned 180 deg about each principal axis of the visible model: adopt a
     /// clearly better one, flag the result ambiguous when one is about as good.
     bool check_symmetry = true;
     int symmetry_polish_iterations = 25;  ///< the polish that scores each flipped pose
-    int max_attempts = 4;
+    int max_attempts = 8;
     bool require_confirmation = true;
     ValidationParams validation;
 };
@@ -118,6 +124,13 @@ struct StageTimings {
     double filter_ms = 0, normals_ms = 0, descriptors_ms = 0, matching_ms = 0, clique_ms = 0,
            rotation_ms = 0, translation_ms = 0, refinement_ms = 0, validation_ms = 0, symmetry_ms = 0,
            total_ms = 0;
+};
+
+/// A pose that validated on a scene, and where it came from.
+struct ValidPose {
+    Pose T_camera_model = Pose::Identity();
+    double overlap = 0.0;
+    int earlier = -1;  ///< index into the earlier poses it was polished from, or -1: an attempt's
 };
 
 struct GlobalResult {
@@ -135,6 +148,9 @@ struct GlobalResult {
     double overlap = 0.0;           ///< share of camera-facing model points on the scene
     double rmse_mm = 0.0;           ///< point-to-plane RMSE of the refinement's inliers
     std::vector<std::pair<int, int>> inlier_pairs;  ///< (model keypoint, scene keypoint) indices
+    /// Every distinct pose that validated on this scene (the attempts' and the earlier poses'
+    /// that still explain it), polished on it: what a caller carries to the next frame.
+    std::vector<ValidPose> valid_poses;
     StageTimings timings;
 };
 
@@ -155,7 +171,12 @@ public:
     GlobalRegistration& operator=(GlobalRegistration&&) noexcept;
 
     /// `scene`: camera-frame points (mm), already cropped to the region of interest.
-    [[nodiscard]] GlobalResult register_scene(const PointCloud& scene) const;
+    /// `earlier_T_camera_model`: poses that validated on earlier frames, in this scene's camera
+    /// frame. Each that still explains this scene, once polished on it, stands as a valid pose
+    /// found before the attempts: an attempt that finds the same pose confirms it, and a pose
+    /// clearly better explains the scene keeps a worse one from being confirmed.
+    [[nodiscard]] GlobalResult register_scene(const PointCloud& scene,
+                                              const std::vector<Pose>& earlier_T_camera_model = {}) const;
 
     [[nodiscard]] const FeatureCloud& model_features() const;
     /// The scene's features exactly as register_scene computes them (plane removal, thinning,
@@ -173,11 +194,13 @@ private:
     /// Matching of the scene keypoints `subset` (indices into scene.keypoints), whose nearest
     /// model descriptors `knn` holds in the same order.
     [[nodiscard]] Correspondences match_with(const FeatureCloud& scene, const std::vector<std::size_t>& subset,
-                                             const std::vector<const Knn*>& knn) const;
+                                             const std::vector<const Knn*>& knn, int cap) const;
     /// The pooled keypoints (indices into the scene's) attempt `attempt_index` matches.
     [[nodiscard]] std::vector<std::size_t> attempt_keypoints(const SceneContext& scene, int attempt_index) const;
     /// `knn_ms`: the descriptor searches done for this attempt before it ran (its matching time).
     [[nodiscard]] GlobalResult attempt(const SceneContext& scene, int attempt_index, double knn_ms) const;
+    /// An earlier frame's pose polished and validated on this scene, as an attempt would be.
+    [[nodiscard]] GlobalResult revalidate(const SceneContext& scene, const Pose& T_camera_model) const;
     /// Searches the descriptors of attempts [first, last) that no earlier attempt searched;
     /// returns the time per attempt.
     double search_descriptors(SceneContext& scene, int first, int last) const;

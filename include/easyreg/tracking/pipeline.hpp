@@ -74,6 +74,12 @@ struct PipelineParams {
     /// 90 frames, every one unconfirmed, at overlaps (0.77-0.80) a validation threshold cannot
     /// tell from right ones (docs/benchmarks.md, "Every anatomy").
     bool require_confirmed_registration = true;
+    /// Poses that validated on registration frames up to this long ago (seconds) stand as
+    /// earlier poses in the next registration (GlobalRegistration::register_scene): a frame's
+    /// attempt that finds one again confirms it, one clearly better keeps a worse pose from
+    /// being confirmed. Carried in the world frame when frames have rig poses; 0: every frame
+    /// on its own.
+    double registration_memory_s = 1.0;
     double velocity_smoothing = 0.5;        ///< weight of the newest finite difference
     /// Frames further apart than this start tracking from the constant-velocity prediction;
     /// closer ones (a 45 Hz stream) from the last pose, the paper's rule, where prediction
@@ -263,6 +269,16 @@ private:
     bool register_requested_ = false;
     std::optional<Accepted> last_success_;
     std::optional<Pose> registration_pose_;
+    /// Valid poses of the registration frames since the last track (registration_memory_s).
+    struct EarlierPose {
+        Pose T_reference_model;  ///< T_world_model when in_world, else T_camera_model
+        bool in_world = false;
+        std::int64_t found_ticks = 0;  ///< the frame an attempt first found it on
+    };
+    std::vector<EarlierPose> earlier_poses_;
+    /// earlier_poses_ in `frame`'s camera frame, and their found_ticks; stale ones left out.
+    [[nodiscard]] std::pair<std::vector<Pose>, std::vector<std::int64_t>> earlier_poses_at(const Frame& frame) const;
+    void remember_valid_poses(const Frame& frame, const GlobalResult& g, const std::vector<std::int64_t>& found_ticks);
     double registration_support_ = 0.0;  ///< inliers of the registration frame
     int tracking_stride_ = 2;            ///< this track's pixel stride, chosen at its registration
     int failures_ = 0;
