@@ -172,7 +172,9 @@ TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
         EXPECT_LT(error_mm, 5.0) << "frame " << f;
     }
     EXPECT_EQ(wrong, 0);
-    EXPECT_GE(right, 3);  // frames 5, 9, 21, 24, 26, 27 are confirmed
+    // 14 frames are confirmed (2, 5, 7, 9, 10, 12–14, 16, 17, 19, 22, 26, 27), 6 before
+    // registration kept every match and confirmed across frames.
+    EXPECT_GE(right, 10);
 }
 
 }  // namespace

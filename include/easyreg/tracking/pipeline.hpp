@@ -69,7 +69,7 @@ struct PipelineParams {
     GlobalRegistrationParams global = deterministic_global_params();
     double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
     /// Only a registration a second, independent attempt found again (GlobalResult::confirmed)
-    /// is tracked; else the next frame registers afresh. Unconfirmed poses were the only wrong
+    /// is tracked; else the next frame registers again (registration_memory_s). Unconfirmed poses were the only wrong
     /// ones: the head skin seen from 800 mm registered a ~175-degree flip (44 mm off) on 10 of
     /// 90 frames, every one unconfirmed, at overlaps (0.77-0.80) a validation threshold cannot
     /// tell from right ones (docs/benchmarks.md, "Every anatomy").
