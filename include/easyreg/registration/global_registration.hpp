@@ -174,7 +174,8 @@ public:
     /// `earlier_T_camera_model`: poses that validated on earlier frames, in this scene's camera
     /// frame. Each that still explains this scene, once polished on it, stands as a valid pose
     /// found before the attempts: an attempt that finds the same pose confirms it, and a pose
-    /// clearly better explains the scene keeps a worse one from being confirmed.
+    /// that explains the scene clearly better keeps a worse one from being confirmed. Used only with
+    /// `require_confirmation` (without it the first valid attempt is the answer).
     [[nodiscard]] GlobalResult register_scene(const PointCloud& scene,
                                               const std::vector<Pose>& earlier_T_camera_model = {}) const;
 
