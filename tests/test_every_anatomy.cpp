@@ -40,7 +40,8 @@ nlohmann::json suite(const std::string& meshes, const std::string& scenarios, in
 /// to what the first draw measured then, +30 % or so, each tighter than before, except the
 /// tibia from 800 mm's rotation: its roll on the first draw went 0.93 -> 1.42 deg with the
 /// frame's map while the second draw's went 4.41 -> 2.18 deg and its translation 1.16 ->
-/// 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in docs/benchmarks.md. Registration, no wrong-but-tracking pose and the 1 s hold for all.
+/// 0.85 mm (in-process): held at 1.6 deg (was 1.2), said here and in docs/benchmarks.md.
+/// Registration, no wrong-but-tracking pose and the 1 s hold for all.
 struct Gap {
     double mm, deg;
 };

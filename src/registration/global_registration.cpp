@@ -538,7 +538,7 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
     const std::vector<std::size_t> subset = attempt_keypoints(ctx, attempt_index);
     std::vector<const Knn*> knn;
     for (std::size_t i : subset) knn.push_back(&*ctx.knn[i]);  // searched before the attempt ran
-    auto t0 = Clock::now();
+    const auto t0 = Clock::now();
     // Some attempts keep only the strongest matches: where the weaker ones form a wrong clique
     // (the lumbar spine's repeated vertebrae), those attempts still find the right one.
     const MatchingParams& mp = params_.matching;
@@ -559,16 +559,7 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
     for (int i : sol.inliers) r.inlier_pairs.push_back(c.keypoints[i]);
     if (!sol.valid) return finish(sol.reason);
 
-    if (params_.refine) {
-        t0 = Clock::now();
-        const IcpResult icp = polish(ctx, r.T_camera_model_coarse, params_.refinement);
-        r.T_camera_model = icp.T_target_source;
-        r.rmse_mm = icp.rmse_mm;
-        r.timings.refinement_ms = ms_since(t0);
-    }
-    t0 = Clock::now();
-    r.overlap = impl_->overlap_with(ctx.target->neighbors(), ctx.box, r.T_camera_model, params_);
-    r.timings.validation_ms = ms_since(t0);
+    polish_and_score(ctx, r);
     if (r.overlap < params_.validation.min_overlap)
         return finish("the pose does not explain the scene: " + std::to_string(static_cast<int>(100 * r.overlap)) +
                       " % of camera-facing model points land on it (need " +
@@ -578,17 +569,24 @@ GlobalResult GlobalRegistration::attempt(const SceneContext& ctx, int attempt_in
     return r;
 }
 
+void GlobalRegistration::polish_and_score(const SceneContext& ctx, GlobalResult& r) const {
+    if (params_.refine) {
+        const auto t0 = Clock::now();
+        const IcpResult icp = polish(ctx, r.T_camera_model_coarse, params_.refinement);
+        r.T_camera_model = icp.T_target_source;
+        r.rmse_mm = icp.rmse_mm;
+        r.timings.refinement_ms = ms_since(t0);
+    }
+    const auto t0 = Clock::now();
+    r.overlap = impl_->overlap_with(ctx.target->neighbors(), ctx.box, r.T_camera_model, params_);
+    r.timings.validation_ms = ms_since(t0);
+}
+
 GlobalResult GlobalRegistration::revalidate(const SceneContext& ctx, const Pose& T_camera_model) const {
     const auto t0 = Clock::now();
     GlobalResult r;
     r.T_camera_model = r.T_camera_model_coarse = T_camera_model;
-    const IcpResult icp = polish(ctx, T_camera_model, params_.refinement);
-    r.T_camera_model = icp.T_target_source;
-    r.rmse_mm = icp.rmse_mm;
-    r.timings.refinement_ms = ms_since(t0);
-    const auto t1 = Clock::now();
-    r.overlap = impl_->overlap_with(ctx.target->neighbors(), ctx.box, r.T_camera_model, params_);
-    r.timings.validation_ms = ms_since(t1);
+    polish_and_score(ctx, r);
     r.valid = r.overlap >= params_.validation.min_overlap;
     r.timings.total_ms = ms_since(t0);
     return r;

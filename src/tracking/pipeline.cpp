@@ -352,9 +352,8 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
         ++counters_.registrations_failed;
     };
     if (static_cast<int>(scene.size()) < params_.gate.min_scene_points) return fail(PoseReason::too_few_points);
-    const auto [earlier, found_ticks] = earlier_poses_at(frame);
-    const GlobalResult g = global_->register_scene(scene, earlier);
-    remember_valid_poses(frame, g, found_ticks);
+    const GlobalResult g = global_->register_scene(scene, earlier_poses_at(frame));
+    remember_valid_poses(frame, g);
     if (!g.valid || (params_.require_confirmed_registration && !g.confirmed)) {
         out.T_camera_model = g.T_camera_model;  // the best candidate, for the picture of a refusal
         return fail(PoseReason::registration_failed);
@@ -387,30 +386,30 @@ void TrackingPipeline::search(const Frame& frame, FrameResult& out) {
     accept(frame, out);
 }
 
-std::pair<std::vector<Pose>, std::vector<std::int64_t>> TrackingPipeline::earlier_poses_at(const Frame& frame) const {
-    std::pair<std::vector<Pose>, std::vector<std::int64_t>> out;
+std::vector<Pose> TrackingPipeline::earlier_poses_at(const Frame& frame) {
     const auto T_wc = T_world_camera(frame);
-    for (const EarlierPose& e : earlier_poses_) {
+    std::erase_if(earlier_poses_, [&](const EarlierPose& e) {
         const double age_s = ticks_to_seconds(frame.host_ticks - e.found_ticks);
-        if (age_s < 0.0 || age_s > params_.registration_memory_s || e.in_world != T_wc.has_value()) continue;
-        out.first.push_back(e.in_world ? Pose(T_wc->inverse() * e.T_reference_model) : e.T_reference_model);
-        out.second.push_back(e.found_ticks);
-    }
-    return out;
+        return age_s < 0.0 || age_s > params_.registration_memory_s || e.in_world != T_wc.has_value();
+    });
+    std::vector<Pose> T_camera_model;
+    for (const EarlierPose& e : earlier_poses_)
+        T_camera_model.push_back(e.in_world ? Pose(T_wc->inverse() * e.T_reference_model) : e.T_reference_model);
+    return T_camera_model;
 }
 
-void TrackingPipeline::remember_valid_poses(const Frame& frame, const GlobalResult& g,
-                                            const std::vector<std::int64_t>& found_ticks) {
+void TrackingPipeline::remember_valid_poses(const Frame& frame, const GlobalResult& g) {
     constexpr std::size_t kMaxEarlierPoses = 4;  // each costs a polish on the next frame
-    earlier_poses_.clear();
-    if (params_.registration_memory_s <= 0.0) return;
-    std::vector<ValidPose> best = g.valid_poses;
+    std::vector<ValidPose> best = params_.registration_memory_s > 0.0 ? g.valid_poses : std::vector<ValidPose>{};
     std::stable_sort(best.begin(), best.end(), [](const auto& a, const auto& b) { return a.overlap > b.overlap; });
     if (best.size() > kMaxEarlierPoses) best.resize(kMaxEarlierPoses);
     const auto T_wc = T_world_camera(frame);
+    std::vector<EarlierPose> kept;
     for (const ValidPose& v : best)
-        earlier_poses_.push_back({T_wc ? Pose(*T_wc * v.T_camera_model) : v.T_camera_model, T_wc.has_value(),
-                                  v.earlier >= 0 ? found_ticks[static_cast<std::size_t>(v.earlier)] : frame.host_ticks});
+        kept.push_back({T_wc ? Pose(*T_wc * v.T_camera_model) : v.T_camera_model, T_wc.has_value(),
+                        v.earlier >= 0 ? earlier_poses_[static_cast<std::size_t>(v.earlier)].found_ticks
+                                       : frame.host_ticks});
+    earlier_poses_ = std::move(kept);
 }
 
 void TrackingPipeline::track(const Frame& frame, FrameResult& out, StepKind kind) {

@@ -200,6 +200,8 @@ private:
     [[nodiscard]] std::vector<std::size_t> attempt_keypoints(const SceneContext& scene, int attempt_index) const;
     /// `knn_ms`: the descriptor searches done for this attempt before it ran (its matching time).
     [[nodiscard]] GlobalResult attempt(const SceneContext& scene, int attempt_index, double knn_ms) const;
+    /// The polish from `r.T_camera_model_coarse` (when `refine`) and the overlap with the scene.
+    void polish_and_score(const SceneContext& scene, GlobalResult& r) const;
     /// An earlier frame's pose polished and validated on this scene, as an attempt would be.
     [[nodiscard]] GlobalResult revalidate(const SceneContext& scene, const Pose& T_camera_model) const;
     /// Searches the descriptors of attempts [first, last) that no earlier attempt searched;

@@ -69,10 +69,10 @@ struct PipelineParams {
     GlobalRegistrationParams global = deterministic_global_params();
     double max_registration_rmse_mm = 2.0;  ///< the refined registration must fit this well
     /// Only a registration a second, independent attempt found again (GlobalResult::confirmed)
-    /// is tracked; else the next frame registers again (registration_memory_s). Unconfirmed poses were the only wrong
-    /// ones: the head skin seen from 800 mm registered a ~175-degree flip (44 mm off) on 10 of
-    /// 90 frames, every one unconfirmed, at overlaps (0.77-0.80) a validation threshold cannot
-    /// tell from right ones (docs/benchmarks.md, "Every anatomy").
+    /// is tracked; else the next frame registers again (registration_memory_s). Unconfirmed
+    /// poses were the only wrong ones: the head skin seen from 800 mm registered a ~175-degree
+    /// flip (44 mm off) on 10 of 90 frames, every one unconfirmed, at overlaps (0.77-0.80) a
+    /// validation threshold cannot tell from right ones (docs/benchmarks.md, "Every anatomy").
     bool require_confirmed_registration = true;
     /// Poses that validated on registration frames up to this long ago (seconds) stand as
     /// earlier poses in the next registration (GlobalRegistration::register_scene): a frame's
@@ -276,9 +276,11 @@ private:
         std::int64_t found_ticks = 0;  ///< the frame an attempt first found it on
     };
     std::vector<EarlierPose> earlier_poses_;
-    /// earlier_poses_ in `frame`'s camera frame, and their found_ticks; stale ones left out.
-    [[nodiscard]] std::pair<std::vector<Pose>, std::vector<std::int64_t>> earlier_poses_at(const Frame& frame) const;
-    void remember_valid_poses(const Frame& frame, const GlobalResult& g, const std::vector<std::int64_t>& found_ticks);
+    /// Drops the stale earlier_poses_ and returns the rest in `frame`'s camera frame, in order.
+    [[nodiscard]] std::vector<Pose> earlier_poses_at(const Frame& frame);
+    /// Replaces earlier_poses_ with `g`'s best valid poses (GlobalResult::valid_poses index
+    /// the poses earlier_poses_at returned).
+    void remember_valid_poses(const Frame& frame, const GlobalResult& g);
     double registration_support_ = 0.0;  ///< inliers of the registration frame
     int tracking_stride_ = 2;            ///< this track's pixel stride, chosen at its registration
     int failures_ = 0;
