@@ -37,12 +37,19 @@ struct TrialRecord {
     bool valid = false, right = false;
     double rot_deg = 0, trans_mm = 0;
     StageTimings t;
+    /// A second find agreed (GlobalResult::confirmed): what the served session requires.
+    bool confirmed = false;
 };
 
 
-nlohmann::json summarize(const std::vector<TrialRecord>& rs) {
+/// `confirmation`: the records come from our registration, which confirms (baselines do not).
+nlohmann::json summarize(const std::vector<TrialRecord>& rs, bool confirmation = true) {
     std::vector<double> rot, trans;
-    int ok = 0, wrong_valid = 0, flagged = 0;
+    int ok = 0, wrong_valid = 0, flagged = 0, confirmed_right = 0, wrong_confirmed = 0;
+    for (const auto& r : rs) {
+        confirmed_right += r.valid && r.confirmed && r.right;
+        wrong_confirmed += r.valid && r.confirmed && !r.right;
+    }
     nlohmann::json wrong_errors = nlohmann::json::array();  // a flip, or a biased pose just past the bound?
     for (const auto& r : rs) {
         if (r.valid && r.right) {
@@ -64,7 +71,7 @@ nlohmann::json summarize(const std::vector<TrialRecord>& rs) {
     std::vector<double> total;
     for (const auto& r : rs) total.push_back(r.t.total_ms);
     const double n = static_cast<double>(std::max<std::size_t>(rs.size(), 1));
-    return {{"trials", rs.size()},
+    nlohmann::json out = {{"trials", rs.size()},
             {"success_rate", ok / n},
             {"wrong_but_valid", wrong_valid},
             {"wrong_but_valid_errors", wrong_errors},
@@ -87,6 +94,11 @@ nlohmann::json summarize(const std::vector<TrialRecord>& rs) {
               {"validation", stage(&StageTimings::validation_ms)},
               {"symmetry", stage(&StageTimings::symmetry_ms)},
               {"total", stage(&StageTimings::total_ms)}}}};
+    if (confirmation) {
+        out["confirmed_rate"] = confirmed_right / n;
+        out["wrong_but_confirmed"] = wrong_confirmed;
+    }
+    return out;
 }
 
 // Orientation sets: "table" = any yaw, tilt up to 30 deg; "so3" = uniform over rotations.
@@ -169,7 +181,7 @@ int run_bench_global(const BenchGlobalArgs& a) {
                     const GlobalResult r = g.register_scene(trial.scene_camera);
                     const auto e = pose_error(r.T_camera_model, trial.T_camera_model_truth, trial.model_centre);
                     return TrialRecord{r.valid, e.rotation_deg < 5.0 && e.translation_mm < 5.0, e.rotation_deg,
-                                       e.translation_mm, r.timings};
+                                       e.translation_mm, r.timings, r.confirmed};
                 };
                 const TrialRecord rec = run(reg);
                 mesh_records.push_back(rec);
@@ -199,13 +211,14 @@ int run_bench_global(const BenchGlobalArgs& a) {
         auto& m = out["meshes"][file.filename().string()];
         m = summarize(mesh_records);
         m["excluded_back_views"] = mesh_excluded;
-        for (const auto& [name, recs] : mesh_baselines) m["baselines"][name] = summarize(recs);
+        for (const auto& [name, recs] : mesh_baselines) m["baselines"][name] = summarize(recs, false);
         if (uniform) m["uniform_sampling"] = summarize(mesh_ablation);
         all.insert(all.end(), mesh_records.begin(), mesh_records.end());
         ablation_all.insert(ablation_all.end(), mesh_ablation.begin(), mesh_ablation.end());
         std::cout << file.filename().string() << ": success " << m["success_rate"].get<double>() * 100
-                  << " %, wrong-but-valid " << m["wrong_but_valid"] << ", median "
-                  << m["median_time_ms"].get<double>() << " ms"
+                  << " %, wrong-but-valid " << m["wrong_but_valid"] << ", confirmed and right "
+                  << m["confirmed_rate"].get<double>() * 100 << " %, wrong-but-confirmed " << m["wrong_but_confirmed"]
+                  << ", median " << m["median_time_ms"].get<double>() << " ms"
                   << (uniform ? ", uniform sampling success " +
                                     std::to_string(m["uniform_sampling"]["success_rate"].get<double>() * 100) + " %"
                               : std::string())
@@ -218,7 +231,7 @@ int run_bench_global(const BenchGlobalArgs& a) {
     }
     if (a.ablation) out["ablation"]["uniform_sampling"] = summarize(ablation_all);
     for (const auto& [name, recs] : baseline_all) {
-        out["baselines"][name] = summarize(recs);
+        out["baselines"][name] = summarize(recs, false);
         std::cout << "baseline " << name << ": success " << out["baselines"][name]["success_rate"].get<double>() * 100
                   << " %, wrong-but-returned " << out["baselines"][name]["wrong_but_valid"] << ", median "
                   << out["baselines"][name]["median_time_ms"].get<double>() << " ms (same features)\n";
@@ -226,7 +239,9 @@ int run_bench_global(const BenchGlobalArgs& a) {
     std::cout << "overall: success " << out["overall"]["success_rate"].get<double>() * 100 << " % (table "
               << out["sets"]["table"]["success_rate"].get<double>() * 100 << " %, SO(3) "
               << out["sets"]["so3"]["success_rate"].get<double>() * 100 << " %), wrong-but-valid "
-              << out["overall"]["wrong_but_valid"] << ", median " << out["overall"]["median_time_ms"].get<double>()
+              << out["overall"]["wrong_but_valid"] << ", confirmed and right "
+              << out["overall"]["confirmed_rate"].get<double>() * 100 << " %, wrong-but-confirmed "
+              << out["overall"]["wrong_but_confirmed"] << ", median " << out["overall"]["median_time_ms"].get<double>()
               << " ms, p95 " << out["overall"]["p95_time_ms"].get<double>() << " ms\n";
     if (!a.json.empty())
         write_file_atomically(a.json, [&](std::ostream& os) { os << dump_json(out, 2) << "\n"; });
