@@ -178,5 +178,40 @@ TEST(EveryAnatomy, AFlipThatOnlyOneAttemptFoundIsNeverTracked) {
     EXPECT_GE(right, 10);
 }
 
+TEST(EveryAnatomy, TheHeadFrom800mmIsTrackedWithinAFewFramesOnEveryDraw) {
+    // The three draws `bench session --meshes` plays (sensor seed 1 + run, headset 7 + run).
+    // With the scene's normals at 10 mm, as near, the second draw first tracked on frame 33
+    // (served: 1.7 s) and the third on frame 8: from 800 mm the dome's normals were mostly
+    // noise, and of 8 attempts a frame most found poses 60-180 deg off. Measured now: frames
+    // 0, 1, 0 (docs/registration.md).
+    const TriangleMesh mesh = load_anatomy_mesh(test::shared_data("head_skin_ct.ply"), LengthUnit::millimetre);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    const auto camera = std::shared_ptr<const CameraModel>(&test::ahat_camera(), [](const CameraModel*) {});
+    const Vec3 centre = bounding_box(model.points).center();
+    for (int run = 0; run < 3; ++run) {
+        sim::Scenario sc = sim::suite_scenario("distant", mesh).scenario;
+        sc.seed += static_cast<std::uint64_t>(run);
+        const sim::Simulator simulator(mesh, *camera, sc);
+        net::SimulatedHeadsetOptions headset;
+        headset.seed = 7 + static_cast<std::uint64_t>(run);
+        const sim::SimulatedFrame first = simulator.render(0);
+        const net::SimulatedUserInputs in = net::simulated_user_inputs(simulator, first, model, *camera, headset);
+        TrackingPipeline pipeline(model, camera);
+        pipeline.set_region(in.roi->region, in.roi->frame);
+        (void)pipeline.fit_correction(first.frame, in.tool_points->points_mm, in.tool_points->frame);
+        int tracked = -1;
+        for (int f = 0; f < 6 && tracked < 0; ++f) {
+            const sim::SimulatedFrame sf = f == 0 ? first : simulator.render(f);
+            const FrameResult r = pipeline.process(sf.frame);
+            if (!r.pose_valid) continue;
+            tracked = f;
+            const PoseError e = pose_error(r.T_camera_model, sf.T_camera_model, centre);
+            EXPECT_LT(e.translation_mm, 2.0) << "run " << run;  // measured 0.79-0.88
+            EXPECT_LT(e.rotation_deg, 2.0) << "run " << run;    // measured 0.44-0.95
+        }
+        EXPECT_GE(tracked, 0) << "run " << run << ": not tracked within 6 frames";
+    }
+}
+
 }  // namespace
 }  // namespace easyreg

@@ -122,5 +122,51 @@ TEST(GlobalRegistration, AnEarlierFramesPoseIsConfirmedOnlyByAnAttemptThatFindsI
     for (const ValidPose& v : not_again.valid_poses) EXPECT_EQ(v.earlier, -1);
 }
 
+TEST(GlobalRegistration, TwoEarlierPosesWithinTheAgreementAreTwoFindsOfOnePose) {
+    // Two earlier attempts found poses 6 mm apart along the view: more than a polish
+    // reproduces (5 mm) but one answer (agreement_mm 10). Unpolished, they stay 6 mm apart.
+    TriangleMesh mesh = read_mesh(test::shared_data("spine_lumbar_L1-L5_vhm.ply"));
+    orient_outward(mesh);
+    const PointCloud model = prepare_model_from_mesh(mesh).cloud;
+    bench::TrialSpec spec{Vec3(20, -10, 150), 420.0, 55.0, -80.0, 22};
+    spec.sensor = sim::sensor_preset("classic");
+    const bench::Trial now = bench::make_trial(mesh, test::ahat_camera(), spec);
+    const Pose& truth = now.T_camera_model_truth;
+    const Vec3 view = (truth * now.model_centre).normalized();
+    Pose nearer = truth, farther = truth;
+    nearer.translation() -= 3.0 * view;
+    farther.translation() += 3.0 * view;
+    GlobalRegistrationParams p;
+    p.max_attempts = 1;
+    p.refine = false;
+    const GlobalResult agreed = GlobalRegistration(model, p).register_scene(now.scene_camera, {nearer, farther});
+    EXPECT_TRUE(agreed.confirmed) << agreed.reason;
+    EXPECT_EQ(agreed.attempts, 0);  // confirmed before any attempt ran
+    ASSERT_EQ(agreed.valid_poses.size(), 1u);
+    EXPECT_LT(pose_error(agreed.T_camera_model, truth, now.model_centre).translation_mm, 3.5);
+
+    p.agreement_mm = 5.0;  // the tolerance of "the same pose" before: two poses, no confirmation yet
+    const GlobalResult apart = GlobalRegistration(model, p).register_scene(now.scene_camera, {nearer, farther});
+    EXPECT_FALSE(apart.confirmed && apart.attempts == 0);
+    EXPECT_GE(apart.valid_poses.size(), 2u);
+}
+
+TEST(GlobalRegistration, TheScenesNormalRadiusGrowsWithItsRangeNotTheModels) {
+    TriangleMesh mesh = read_mesh(test::shared_data("vertebra_L3_vhm.ply"));
+    const GlobalRegistration reg(prepare_model_from_mesh(mesh).cloud);
+    const auto at_range = [](double range_mm) {
+        PointCloud c;
+        for (int i = -5; i <= 5; ++i) c.points.push_back(range_mm * Vec3(0.01 * i, 0.0, 1.0).normalized());
+        return c;
+    };
+    const auto& p = reg.params();
+    EXPECT_DOUBLE_EQ(reg.scene_normal_radius_mm(at_range(400)), p.scene_features.normal_radius_mm);
+    EXPECT_DOUBLE_EQ(reg.scene_normal_radius_mm(at_range(p.near_range_mm)), p.scene_features.normal_radius_mm);
+    EXPECT_NEAR(reg.scene_normal_radius_mm(at_range(700)), 12.0, 1e-9);
+    EXPECT_NEAR(reg.scene_normal_radius_mm(at_range(800)), p.far_normal_radius_mm, 1e-9);
+    EXPECT_NEAR(reg.scene_normal_radius_mm(at_range(1000)), p.far_normal_radius_mm, 1e-9);
+    EXPECT_DOUBLE_EQ(p.model_features.normal_radius_mm, 10.0);
+}
+
 }  // namespace
 }  // namespace easyreg

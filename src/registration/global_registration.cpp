@@ -261,6 +261,19 @@ PointCloud without_dominant_plane(const PointCloud& scene, const SceneFilterPara
 
 }  // namespace
 
+double GlobalRegistration::scene_normal_radius_mm(const PointCloud& scene_camera) const {
+    const double near_radius = params_.scene_features.normal_radius_mm;
+    if (scene_camera.empty() || params_.far_range_mm <= params_.near_range_mm) return near_radius;
+    std::vector<double> range;
+    range.reserve(scene_camera.size());
+    for (const Vec3& p : scene_camera.points) range.push_back(p.norm());
+    const auto mid = range.begin() + static_cast<std::ptrdiff_t>(range.size() / 2);
+    std::nth_element(range.begin(), mid, range.end());
+    const double s =
+        std::clamp((*mid - params_.near_range_mm) / (params_.far_range_mm - params_.near_range_mm), 0.0, 1.0);
+    return near_radius + s * (params_.far_normal_radius_mm - near_radius);
+}
+
 FeatureCloud GlobalRegistration::describe_scene(const PointCloud& scene_points, StageTimings* timings) const {
     const auto& sp = params_.scene_features;
     StageTimings local;
@@ -271,7 +284,7 @@ FeatureCloud GlobalRegistration::describe_scene(const PointCloud& scene_points, 
     t0 = Clock::now();
     FeatureCloud all;
     all.cloud = voxel_downsample(filtered, sp.voxel_mm);
-    estimate_normals_and_curvature(all.cloud, all.curvature, sp.normal_radius_mm, Vec3::Zero());
+    estimate_normals_and_curvature(all.cloud, all.curvature, scene_normal_radius_mm(filtered), Vec3::Zero());
     t.normals_ms = ms_since(t0);
     t0 = Clock::now();
     FeatureParams pooled = sp;
@@ -293,10 +306,13 @@ struct GlobalRegistration::SceneContext {
 
 namespace {
 
-bool same_pose(const Pose& a, const Pose& b, const Vec3& centre_model) {
-    const PoseError e = pose_error(a, b, centre_model);
-    return e.rotation_deg < 5.0 && e.translation_mm < 5.0;
-}
+/// A valid pose found so far: how many independent finds (attempts, or earlier frames' poses,
+/// each found by an attempt) landed on it, and which earlier pose it was polished from (-1: none).
+struct Candidate {
+    GlobalResult result;
+    int earlier = -1;
+    int finds = 1;
+};
 
 }  // namespace
 
@@ -324,13 +340,12 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points,
     SceneContext ctx;
     FeatureCloud& all = ctx.features;
     all = describe_scene(scene_points, &sum);
-    // Every distinct valid pose so far, and which earlier pose it was polished from (-1: none).
-    std::vector<std::pair<GlobalResult, int>> valid;
+    std::vector<Candidate> valid;  // every distinct valid pose so far
     auto finish = [&](GlobalResult r) {
         sum.symmetry_ms = r.timings.symmetry_ms;  // spent on the chosen result after the attempts
         sum.total_ms = ms_since(t_start);
         r.timings = sum;
-        for (const auto& [v, earlier] : valid) r.valid_poses.push_back({v.T_camera_model, v.overlap, earlier});
+        for (const auto& v : valid) r.valid_poses.push_back({v.result.T_camera_model, v.result.overlap, v.earlier});
         return r;
     };
     const int pools = std::max(1, params_.keypoint_pools);
@@ -343,29 +358,55 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points,
     ctx.target = std::make_unique<IcpTarget>(all.cloud);
 
     // Attempts on different keypoint subsets (each still a curvature-weighted sample). A valid
-    // pose is confirmed by a second attempt, or an earlier frame's pose, that finds the same
-    // pose, unless another valid pose explains the scene clearly better; two valid poses that
-    // disagree are resolved by clearly better overlap, or reported as ambiguous.
+    // pose is confirmed by a second attempt, or an earlier frame's pose, that finds it again
+    // (within agreement_mm / agreement_deg: the better of the two is the answer), unless another
+    // valid pose explains the scene clearly better; two valid poses that disagree are resolved by
+    // clearly better overlap, or reported as ambiguous.
     const Vec3 centre = bounding_box(impl_->model.cloud.points).center();
     const double margin = params_.validation.ambiguity_margin;
-    auto same_as = [&](const GlobalResult& r) {
-        return std::find_if(valid.begin(), valid.end(),
-                            [&](const auto& v) { return same_pose(v.first.T_camera_model, r.T_camera_model, centre); });
+    auto agree = [&](const Pose& a, const Pose& b) {
+        const PoseError e = pose_error(a, b, centre);
+        return e.rotation_deg <= params_.agreement_deg && e.translation_mm <= params_.agreement_mm;
     };
     auto clearly_beaten = [&](const GlobalResult& r) {
-        return std::any_of(valid.begin(), valid.end(), [&](const auto& v) {
-            return v.first.overlap > r.overlap + margin && !same_pose(v.first.T_camera_model, r.T_camera_model, centre);
+        return std::any_of(valid.begin(), valid.end(), [&](const Candidate& v) {
+            return v.result.overlap > r.overlap + margin && !agree(v.result.T_camera_model, r.T_camera_model);
         });
     };
-    if (params_.require_confirmation)
+    // Adds a find; returns the candidate it confirms, if any.
+    auto add_find = [&](GlobalResult r, int earlier) -> const Candidate* {
+        const auto same = std::find_if(valid.begin(), valid.end(), [&](const Candidate& v) {
+            return agree(v.result.T_camera_model, r.T_camera_model);
+        });
+        if (same == valid.end()) {
+            valid.push_back({std::move(r), earlier, 1});
+            return nullptr;
+        }
+        ++same->finds;
+        if (r.overlap > same->result.overlap) {
+            same->result = std::move(r);
+            same->earlier = earlier;
+        }
+        return clearly_beaten(same->result) ? nullptr : &*same;  // else another pose may yet be confirmed
+    };
+    auto confirmed = [&](const Candidate& c, int attempts) {
+        GlobalResult agreed = c.result;
+        agreed.attempts = attempts;
+        agreed.confirmed = true;
+        if (params_.check_symmetry) check_symmetric_poses(ctx, agreed);
+        return finish(std::move(agreed));
+    };
+    if (params_.require_confirmation) {
+        // Earlier poses are distinct where they were found, each by its own attempt: two that
+        // polish onto one pose here are two finds of it.
         for (std::size_t e = 0; e < earlier_T_camera_model.size(); ++e) {
             GlobalResult r = revalidate(ctx, earlier_T_camera_model[e]);
             add_timings(sum, r.timings);
-            if (!r.valid) continue;
-            const auto same = same_as(r);
-            if (same == valid.end()) valid.emplace_back(std::move(r), static_cast<int>(e));
-            else if (r.overlap > same->first.overlap) *same = {std::move(r), static_cast<int>(e)};
+            if (r.valid) (void)add_find(std::move(r), static_cast<int>(e));
         }
+        for (const Candidate& c : valid)  // judged once all are in: a later one may beat it
+            if (c.finds > 1 && !clearly_beaten(c.result)) return confirmed(c, 0);
+    }
     GlobalResult best_invalid;
     ctx.knn.resize(all.keypoints.size());
     // Attempts run two at a time, one per core, and are then taken in order exactly as one at
@@ -388,24 +429,13 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points,
             best_invalid.attempts = k + 1;
             continue;
         }
-        const auto same = same_as(r);
-        if (same == valid.end()) {
-            valid.emplace_back(std::move(r), -1);
-            if (!params_.require_confirmation && valid.size() == 1) {
-                GlobalResult first = valid.back().first;
-                first.attempts = k + 1;
-                if (params_.check_symmetry) check_symmetric_poses(ctx, first);
-                return finish(std::move(first));
-            }
-            continue;
+        if (!params_.require_confirmation) {
+            valid.push_back({r, -1, 1});
+            r.attempts = k + 1;
+            if (params_.check_symmetry) check_symmetric_poses(ctx, r);
+            return finish(std::move(r));
         }
-        if (r.overlap > same->first.overlap) same->first = std::move(r);
-        if (clearly_beaten(same->first)) continue;  // another pose may yet be confirmed
-        GlobalResult agreed = same->first;
-        agreed.attempts = k + 1;
-        agreed.confirmed = true;
-        if (params_.check_symmetry) check_symmetric_poses(ctx, agreed);
-        return finish(std::move(agreed));
+        if (const Candidate* agreed = add_find(std::move(r), -1)) return confirmed(*agreed, k + 1);
     }
     if (valid.empty()) {
         // A pose the solver accepted but the scene did not may be a symmetric flip of the
@@ -418,20 +448,21 @@ GlobalResult GlobalRegistration::register_scene(const PointCloud& scene_points,
             check_symmetric_poses(ctx, r);
             if (r.valid && r.overlap > before && r.overlap >= params_.validation.min_overlap) {
                 r.reason.clear();
-                valid.emplace_back(r, -1);
+                valid.push_back({r, -1, 1});
                 return finish(std::move(r));
             }
         }
         return finish(std::move(best_invalid));
     }
-    std::sort(valid.begin(), valid.end(), [](const auto& a, const auto& b) { return a.first.overlap > b.first.overlap; });
-    GlobalResult chosen = valid.front().first;
+    std::sort(valid.begin(), valid.end(),
+              [](const auto& a, const auto& b) { return a.result.overlap > b.result.overlap; });
+    GlobalResult chosen = valid.front().result;
     chosen.attempts = max_attempts;
-    if (valid.size() > 1 && valid[0].first.overlap - valid[1].first.overlap < margin) {
+    if (valid.size() > 1 && valid[0].result.overlap - valid[1].result.overlap < margin) {
         chosen.valid = false;
         chosen.reason = "ambiguous: different poses explain the scene about equally well (overlap " +
-                        std::to_string(valid[0].first.overlap).substr(0, 4) + " vs " +
-                        std::to_string(valid[1].first.overlap).substr(0, 4) + "); a symmetric view? mark a tighter region";
+                        std::to_string(valid[0].result.overlap).substr(0, 4) + " vs " +
+                        std::to_string(valid[1].result.overlap).substr(0, 4) + "); a symmetric view? mark a tighter region";
     }
     if (chosen.valid && params_.check_symmetry) check_symmetric_poses(ctx, chosen);
     return finish(std::move(chosen));

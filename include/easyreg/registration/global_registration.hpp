@@ -99,6 +99,14 @@ struct GlobalRegistrationParams {
     FeatureParams model_features = ahat_model_features();
     int model_views = 20;
     FeatureParams scene_features = ahat_features();
+    /// The scene's normal radius grows with its range: AHAT's depth noise grows with range
+    /// while a radius of the same mm holds fewer pixels, so from 800 mm normals (and the
+    /// curvature the keypoints are drawn by) at 10 mm are mostly noise. scene_features'
+    /// radius up to `near_range_mm` (the scene's median range), `far_normal_radius_mm` from
+    /// `far_range_mm` on, linear between; the model's stays (docs/registration.md).
+    double near_range_mm = 600.0;
+    double far_range_mm = 800.0;
+    double far_normal_radius_mm = 14.0;
     SceneFilterParams scene_filter;
     MatchingParams matching;
     TlsSolverParams solver = ahat_solver();
@@ -108,9 +116,15 @@ struct GlobalRegistrationParams {
     /// Scene keypoints and descriptors are computed once, `keypoint_pools` × max_keypoints of
     /// them; each attempt matches a different random subset of max_keypoints (at most 3/4 of
     /// them). A valid pose must be confirmed by a second attempt, or an earlier frame's pose,
-    /// finding the same pose (within 5 deg and 5 mm) while no other valid pose explains the
-    /// scene clearly better (by `validation.ambiguity_margin`); up to `max_attempts`.
+    /// finding it again (within `agreement_mm` and `agreement_deg`) while no other valid pose
+    /// explains the scene clearly better (by `validation.ambiguity_margin`); up to `max_attempts`.
     int keypoint_pools = 2;
+    /// Two valid poses this close are one answer, the one with the better overlap: a second
+    /// find this close confirms it, and they never make a scene ambiguous. From 800 mm a polish
+    /// leaves the head's dome 5-15 deg from where another attempt's settled, while its wrong
+    /// poses lie 40 deg and 180 deg away (docs/registration.md).
+    double agreement_mm = 10.0;
+    double agreement_deg = 15.0;
     /// Try the pose turned 180 deg about each principal axis of the visible model: adopt a
     /// clearly better one, flag the result ambiguous when one is about as good.
     bool check_symmetry = true;
@@ -140,7 +154,7 @@ struct GlobalResult {
     bool valid = false;
     std::string reason;             ///< why not valid
     int attempts = 0;
-    bool confirmed = false;         ///< a second, independent attempt found the same pose
+    bool confirmed = false;         ///< a second, independent find agreed (agreement_mm/deg)
     double symmetric_overlap = 0.0; ///< best overlap of the 180-degree symmetric alternatives
     int correspondences = 0;
     int clique_size = 0;
@@ -173,8 +187,9 @@ public:
     /// `scene`: camera-frame points (mm), already cropped to the region of interest.
     /// `earlier_T_camera_model`: poses that validated on earlier frames, in this scene's camera
     /// frame. Each that still explains this scene, once polished on it, stands as a valid pose
-    /// found before the attempts: an attempt that finds the same pose confirms it, and a pose
-    /// that explains the scene clearly better keeps a worse one from being confirmed. Used only with
+    /// found before the attempts: an attempt that finds it again (within the agreement)
+    /// confirms it, as does a second earlier pose that lands on it, and a pose that explains
+    /// the scene clearly better keeps a worse one from being confirmed. Used only with
     /// `require_confirmation` (without it the first valid attempt is the answer).
     [[nodiscard]] GlobalResult register_scene(const PointCloud& scene,
                                               const std::vector<Pose>& earlier_T_camera_model = {}) const;
@@ -184,6 +199,8 @@ public:
     /// normals, all pooled keypoints, FPFH): for baselines that must use the same features.
     [[nodiscard]] FeatureCloud describe_scene(const PointCloud& scene, StageTimings* timings = nullptr) const;
     [[nodiscard]] const GlobalRegistrationParams& params() const { return params_; }
+    /// The normal radius describe_scene uses for this camera-frame scene (near/far_range_mm).
+    [[nodiscard]] double scene_normal_radius_mm(const PointCloud& scene_camera) const;
     /// Matching alone (for baselines that use the same features, and for tests).
     [[nodiscard]] Correspondences match(const FeatureCloud& scene) const;
 
