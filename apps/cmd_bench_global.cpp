@@ -46,12 +46,10 @@ struct TrialRecord {
 nlohmann::json summarize(const std::vector<TrialRecord>& rs, bool confirmation = true) {
     std::vector<double> rot, trans;
     int ok = 0, wrong_valid = 0, flagged = 0, confirmed_right = 0, wrong_confirmed = 0;
+    nlohmann::json wrong_errors = nlohmann::json::array();  // a flip, or a biased pose just past the bound?
     for (const auto& r : rs) {
         confirmed_right += r.valid && r.confirmed && r.right;
         wrong_confirmed += r.valid && r.confirmed && !r.right;
-    }
-    nlohmann::json wrong_errors = nlohmann::json::array();  // a flip, or a biased pose just past the bound?
-    for (const auto& r : rs) {
         if (r.valid && r.right) {
             ++ok;
             rot.push_back(r.rot_deg);

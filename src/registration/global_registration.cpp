@@ -267,10 +267,9 @@ double GlobalRegistration::scene_normal_radius_mm(const PointCloud& scene_camera
     std::vector<double> range;
     range.reserve(scene_camera.size());
     for (const Vec3& p : scene_camera.points) range.push_back(p.norm());
-    const auto mid = range.begin() + static_cast<std::ptrdiff_t>(range.size() / 2);
-    std::nth_element(range.begin(), mid, range.end());
-    const double s =
-        std::clamp((*mid - params_.near_range_mm) / (params_.far_range_mm - params_.near_range_mm), 0.0, 1.0);
+    const double s = std::clamp((median(std::move(range)) - params_.near_range_mm) /
+                                    (params_.far_range_mm - params_.near_range_mm),
+                                0.0, 1.0);
     return near_radius + s * (params_.far_normal_radius_mm - near_radius);
 }
 
